@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.25)
+project(hilorl VERSION 0.1.0 LANGUAGES C CXX)
+
+# One build for the whole product. Folder = layer: abi (the contract), core (the runtime),
+# plugins and envs (loaded only through dlopen), bindings_c (the embedding API).
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HILORL_WERROR "Treat warnings as errors" OFF)
+option(HILORL_BUILD_TESTS "Build the tests" ON)
+option(HILORL_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(HILORL_NATIVE "Compile for the host CPU (-march=native): full vector width for Eigen" ON)
+
+include(GNUInstallDirs)
+# Build tree mirrors the install tree, so the binary finds its plugins the same way in both.
+set(HILORL_PLUGIN_SUBDIR "${CMAKE_INSTALL_LIBDIR}/hilorl/plugins")
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/archive")
+set(HILORL_PLUGIN_OUTPUT_DIR "${CMAKE_BINARY_DIR}/${HILORL_PLUGIN_SUBDIR}")
+
+add_compile_options(-Wall -Wextra)
+if(HILORL_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(HILORL_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Bullet REQUIRED)                    # module mode: FindBullet
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+find_package(fcl REQUIRED)                       # target: fcl
+if(HILORL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+endif()
+if(HILORL_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+include(cmake/hilorl_plugin.cmake)
+
+add_subdirectory(abi)
+add_subdirectory(core)
+# Every plugin and environment folder with a CMakeLists.txt joins the build.
+file(GLOB _component_lists RELATIVE "${CMAKE_SOURCE_DIR}"
+     "${CMAKE_SOURCE_DIR}/plugins/*/CMakeLists.txt" "${CMAKE_SOURCE_DIR}/envs/*/CMakeLists.txt")
+list(SORT _component_lists)
+foreach(_list IN LISTS _component_lists)
+  get_filename_component(_dir "${_list}" DIRECTORY)
+  add_subdirectory("${_dir}")
+endforeach()
+add_subdirectory(bindings_c)
+add_subdirectory(examples)
+if(HILORL_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+
+include(cmake/hilorl_install.cmake)
