@@ -1,1 +1,3 @@
-# filled in below
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt")
+  add_subdirectory(nn)
+endif()
