@@ -1,3 +1,20 @@
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt")
   add_subdirectory(nn)
 endif()
+
+# Where plugins live relative to the binary (bin/) and to libhilorl.so (lib/), in both the
+# build tree and the install tree (they share the layout).
+file(RELATIVE_PATH HILORL_BIN_TO_PLUGINS "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${HILORL_PLUGIN_SUBDIR}")
+file(RELATIVE_PATH HILORL_LIB_TO_PLUGINS "/prefix/${CMAKE_INSTALL_LIBDIR}" "/prefix/${HILORL_PLUGIN_SUBDIR}")
+
+add_library(hilorl_core STATIC
+  src/registry.cpp
+  src/components.cpp
+  src/rollout.cpp)
+add_library(hilorl::core ALIAS hilorl_core)
+target_include_directories(hilorl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(hilorl_core PRIVATE
+  HILORL_BIN_TO_PLUGINS="${HILORL_BIN_TO_PLUGINS}" HILORL_LIB_TO_PLUGINS="${HILORL_LIB_TO_PLUGINS}")
+target_link_libraries(hilorl_core PUBLIC hilorl::abi nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
+
+add_subdirectory(cli)

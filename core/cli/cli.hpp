@@ -1,0 +1,31 @@
+// The hilorl command line: one file per subcommand, each adding itself to the app.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hilorl/core/registry.hpp"
+
+namespace hilorl::cli {
+
+// Options shared by every subcommand and the registry they load lazily.
+struct Context {
+  std::vector<std::string> plugin_paths;  // --plugin, in addition to the search path
+  bool no_search_path = false;
+  std::string log_level = "warning";
+  Registry& registry();
+
+ private:
+  std::unique_ptr<Registry> registry_;
+};
+
+// A JSON object given inline or as a file name. `what` names the option in errors.
+std::string json_arg(const std::string& value, const std::string& what);
+
+void add_plugins(CLI::App& app, Context& ctx);
+void add_rollout(CLI::App& app, Context& ctx);
+void add_run(CLI::App& app, Context& ctx);
+
+}  // namespace hilorl::cli

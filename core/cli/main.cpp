@@ -1,0 +1,70 @@
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli.hpp"
+#include "hilorl/core/error.hpp"
+
+namespace hilorl::cli {
+
+Registry& Context::registry() {
+  if (!registry_) {
+    static const std::pair<const char*, uint32_t> levels[] = {
+        {"debug", HLR_LOG_DEBUG}, {"info", HLR_LOG_INFO}, {"warning", HLR_LOG_WARN}, {"error", HLR_LOG_ERROR}};
+    for (auto [name, level] : levels)
+      if (log_level == name) set_log_level(level);
+    registry_ = std::make_unique<Registry>();
+    for (const auto& p : plugin_paths) registry_->load_path(p);
+    if (!no_search_path) registry_->load_search_path();
+  }
+  return *registry_;
+}
+
+std::string json_arg(const std::string& value, const std::string& what) {
+  std::string text = value;
+  size_t first = value.find_first_not_of(" \t\n");
+  if (first == std::string::npos || value[first] != '{') {
+    std::ifstream f(value);
+    if (!f) throw Error(what + ": '" + value + "' is neither a JSON object nor a readable file");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    text = ss.str();
+  }
+  try {
+    auto j = nlohmann::json::parse(text);
+    if (!j.is_object()) throw Error(what + ": expected a JSON object");
+  } catch (const nlohmann::json::parse_error& e) {
+    throw Error(what + ": not valid JSON: " + e.what());
+  }
+  return text;
+}
+
+}  // namespace hilorl::cli
+
+int main(int argc, char** argv) {
+  using namespace hilorl::cli;
+  CLI::App app{"hilorl: hierarchical logical reinforcement learning (a logic planner over predicates\n"
+               "choosing among learned option policies), with automaton synthesis."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("hilorl ") + HILORL_VERSION);
+  Context ctx;
+  app.add_option("--plugin", ctx.plugin_paths, "Load a plugin file or every .so in a folder (repeatable)");
+  app.add_flag("--no-search-path", ctx.no_search_path,
+               "Do not load plugins from HILORL_PLUGIN_PATH and the default plugin folder");
+  app.add_option("--log-level", ctx.log_level, "debug, info, warning or error")
+      ->check(CLI::IsMember({"debug", "info", "warning", "error"}));
+  add_plugins(app, ctx);
+  add_rollout(app, ctx);
+  add_run(app, ctx);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hilorl: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

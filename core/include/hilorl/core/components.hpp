@@ -1,0 +1,146 @@
+// RAII wrappers over the component tables of the C ABI. Every failing call throws hilorl::Error
+// with the component id, the call and the plugin's own message.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hilorl/abi.h"
+#include "hilorl/core/error.hpp"
+#include "hilorl/core/registry.hpp"
+
+namespace hilorl {
+
+// Resolve a user config (JSON text, "" = defaults) against the component's defaults: invalid JSON
+// and unknown keys are errors naming the component and key. Returns the full resolved config.
+std::string resolve_config(const hlr_component& c, const std::string& user_json);
+
+template <class Api>
+class Handle {
+ public:
+  Handle(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host);
+  ~Handle() {
+    if (self_) api_->destroy(self_);
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  const std::string& id() const { return id_; }
+  const std::string& config() const { return config_; }
+  void* self() const { return self_; }
+  const Api* api() const { return api_; }
+
+ protected:
+  void check(hlr_status st, const char* what) const {
+    if (st != HLR_OK) fail(st, what);
+  }
+  [[noreturn]] void fail(hlr_status st, const char* what) const;
+  // Two-call idiom for byte blobs.
+  template <class F>
+  std::vector<uint8_t> read_blob(const char* what, F&& call) const {
+    uint64_t size = 0;
+    hlr_status st = call(nullptr, 0, &size);
+    if (st != HLR_OK && st != HLR_ERR_BUFFER_TOO_SMALL) fail(st, what);
+    std::vector<uint8_t> out(size);
+    check(call(out.data(), size, &size), what);
+    out.resize(size);
+    return out;
+  }
+
+  const Api* api_;
+  void* self_ = nullptr;
+  std::string id_;
+  std::string config_;
+  std::shared_ptr<PluginLibrary> library_;  // keeps the code loaded while the instance lives
+};
+
+class Environment : public Handle<hlr_env_api> {
+ public:
+  Environment(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host);
+  const hlr_env_spec& spec() const { return spec_; }
+  uint32_t obs_dim() const { return spec_.observation.dim; }
+  uint32_t act_dim() const { return spec_.action.dim; }
+  std::vector<std::string> metric_names() const;
+  std::vector<std::string> skill_names() const;
+  void reset(uint64_t seed, double* obs) { check(api_->reset(self_, seed, obs), "reset"); }
+  hlr_step_result step(const double* action, double* obs) {
+    hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0.0};
+    check(api_->step(self_, action, obs, &r), "step");
+    return r;
+  }
+  void metrics(double* out) { check(api_->metrics(self_, out), "metrics"); }
+  void skill_reset(uint32_t skill, uint64_t seed, double* obs) {
+    check(api_->skill_reset(self_, skill, seed, obs), "skill_reset");
+  }
+  void skill_status(uint32_t skill, double* reward, uint32_t* done) {
+    check(api_->skill_status(self_, skill, reward, done), "skill_status");
+  }
+  bool can_save() const { return spec_.flags & HLR_ENV_CAN_SAVE; }
+  bool can_render() const { return spec_.flags & HLR_ENV_CAN_RENDER; }
+  std::vector<uint8_t> save_state() const;
+  void restore_state(const std::vector<uint8_t>& blob);
+  std::string render_svg() const;
+
+ private:
+  hlr_env_spec spec_{};
+};
+
+class PredicateGenerator : public Handle<hlr_predicates_api> {
+ public:
+  PredicateGenerator(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host,
+                     const hlr_box& observation);
+  uint32_t count() const { return count_; }
+  hlr_predicate_info describe(uint32_t i) const;
+  void evaluate(uint32_t batch, const double* obs, double* out) {
+    check(api_->evaluate(self_, batch, obs, out), "evaluate");
+  }
+
+ private:
+  uint32_t count_ = 0;
+};
+
+class Policy : public Handle<hlr_policy_api> {
+ public:
+  Policy(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host,
+         const hlr_box& observation, const hlr_box& action, uint64_t seed);
+  void act(uint32_t batch, const double* obs, bool explore, double* action) {
+    check(api_->act(self_, batch, obs, explore ? 1u : 0u, action), "act");
+  }
+  void observe(const double* obs, const double* action, double reward, const double* next_obs, bool terminated) {
+    check(api_->observe(self_, obs, action, reward, next_obs, terminated ? 1u : 0u), "observe");
+  }
+  void episode_start() {
+    if (api_->episode_start) check(api_->episode_start(self_), "episode_start");
+  }
+  hlr_policy_stats update(uint32_t n);
+  std::vector<uint8_t> save(uint32_t flags) const;
+  void load(const std::vector<uint8_t>& blob);
+};
+
+struct PlannerExplanation {
+  std::vector<uint32_t> indices;
+  std::string formula;  // inputs appear as p<i>
+};
+
+class Planner : public Handle<hlr_planner_api> {
+ public:
+  Planner(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host,
+          uint32_t inputs, uint32_t options, uint64_t seed);
+  uint32_t inputs() const { return inputs_; }
+  uint32_t options() const { return options_; }
+  hlr_planner_params params();
+  void forward(uint32_t batch, const double* preds, bool train, uint64_t noise_seed, double* logits) {
+    check(api_->forward(self_, batch, preds, train ? 1u : 0u, noise_seed, logits), "forward");
+  }
+  void backward(const double* dlogits) { check(api_->backward(self_, dlogits), "backward"); }
+  hlr_planner_schedule schedule(uint32_t event, bool succeeded);
+  PlannerExplanation explain(uint32_t option) const;
+  std::vector<uint8_t> save() const;
+  void load(const std::vector<uint8_t>& blob);
+
+ private:
+  uint32_t inputs_, options_;
+};
+
+}  // namespace hilorl

@@ -1,0 +1,75 @@
+// Plugin loading and the component registry.
+//
+// Plugins are loaded with dlopen(RTLD_NOW | RTLD_LOCAL) from explicit paths and from the plugin
+// search path: HILORL_PLUGIN_PATH (':'-separated folders or files), then the plugin folder next to
+// the running binary (install and build trees share the layout bin/ + lib/hilorl/plugins/). The
+// current directory is never searched implicitly.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hilorl/abi.h"
+
+namespace hilorl {
+
+// One loaded plugin library; unloads on destruction (after every instance made from it is gone,
+// which the shared_ptr held by each instance guarantees).
+class PluginLibrary {
+ public:
+  static std::shared_ptr<PluginLibrary> open(const std::string& path, const hlr_host* host);
+  ~PluginLibrary();
+  PluginLibrary(const PluginLibrary&) = delete;
+  PluginLibrary& operator=(const PluginLibrary&) = delete;
+
+  const std::string& path() const { return path_; }
+  const hlr_plugin& entry() const { return *entry_; }
+  std::string abi_version() const;
+
+ private:
+  PluginLibrary() = default;
+  std::string path_;
+  void* handle_ = nullptr;
+  const hlr_plugin* entry_ = nullptr;
+};
+
+struct ComponentRecord {
+  const hlr_component* component;
+  std::shared_ptr<PluginLibrary> library;
+  std::string kind_name() const;
+};
+
+const char* kind_name(uint32_t kind);
+
+// The host's service table: logging to stderr at or above a level.
+const hlr_host* default_host();
+void set_log_level(uint32_t level);
+
+class Registry {
+ public:
+  explicit Registry(const hlr_host* host = default_host()) : host_(host) {}
+
+  // Load one plugin file. Errors: file not found, not a plugin, ABI major mismatch, duplicate id.
+  void load_file(const std::string& path);
+  // Every *.so in a folder (sorted by name), or a single file.
+  void load_path(const std::string& path);
+  // HILORL_PLUGIN_PATH, then the default plugin folder of the running binary.
+  void load_search_path();
+  // The folders searched by load_search_path(), in order.
+  static std::vector<std::string> search_path();
+
+  const std::vector<ComponentRecord>& components() const { return components_; }
+  const ComponentRecord* find(const std::string& id) const;
+  // Like find(), but an unknown id is an error that lists the ids of that kind.
+  const ComponentRecord& get(const std::string& id, uint32_t kind) const;
+  std::vector<std::string> ids(uint32_t kind) const;
+  const hlr_host* host() const { return host_; }
+
+ private:
+  const hlr_host* host_;
+  std::vector<std::shared_ptr<PluginLibrary>> libraries_;
+  std::vector<ComponentRecord> components_;
+};
+
+}  // namespace hilorl

@@ -1,0 +1,203 @@
+#include "hilorl/core/registry.hpp"
+
+#include <dlfcn.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+
+#include "hilorl/core/error.hpp"
+
+namespace fs = std::filesystem;
+
+namespace hilorl {
+
+namespace {
+
+std::atomic<uint32_t> g_log_level{HLR_LOG_WARN};
+std::mutex g_log_mutex;
+
+void host_log(void*, uint32_t level, const char* source, const char* message) {
+  if (level < g_log_level.load()) return;
+  static const char* names[] = {"debug", "info", "warning", "error"};
+  std::lock_guard<std::mutex> lock(g_log_mutex);
+  std::fprintf(stderr, "[%s] %s%s%s\n", names[std::min<uint32_t>(level, 3)], source ? source : "",
+               source ? ": " : "", message ? message : "");
+}
+
+const hlr_host g_host = {sizeof(hlr_host), HLR_ABI_VERSION_INIT, nullptr, &host_log};
+
+std::string version_string(const hlr_version& v) {
+  return std::to_string(v.major) + "." + std::to_string(v.minor) + "." + std::to_string(v.patch);
+}
+
+// The folders holding the running code: the executable, and the shared library this code is in
+// (libhilorl.so when embedded). dladdr may report a bare name for the executable, so only absolute
+// paths are used from it.
+std::vector<fs::path> own_locations() {
+  std::vector<fs::path> out;
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) out.push_back(exe.parent_path());
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&own_locations), &info) && info.dli_fname && info.dli_fname[0] == '/') {
+    fs::path p = fs::canonical(info.dli_fname, ec);
+    if (!ec && std::find(out.begin(), out.end(), p.parent_path()) == out.end()) out.push_back(p.parent_path());
+  }
+  return out;
+}
+
+}  // namespace
+
+const hlr_host* default_host() { return &g_host; }
+void set_log_level(uint32_t level) { g_log_level = level; }
+
+const char* kind_name(uint32_t kind) {
+  switch (kind) {
+    case HLR_KIND_ENV: return "env";
+    case HLR_KIND_PREDICATES: return "predicates";
+    case HLR_KIND_POLICY: return "policy";
+    case HLR_KIND_PLANNER: return "planner";
+    default: return "unknown";
+  }
+}
+
+std::string ComponentRecord::kind_name() const { return hilorl::kind_name(component->kind); }
+
+std::shared_ptr<PluginLibrary> PluginLibrary::open(const std::string& path, const hlr_host* host) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error("plugin file not found: " + path);
+  void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!handle) {
+    const char* why = dlerror();
+    throw Error("cannot load plugin " + path + ": " + (why ? why : "dlopen failed"));
+  }
+  std::shared_ptr<PluginLibrary> lib(new PluginLibrary());
+  lib->path_ = path;
+  lib->handle_ = handle;
+  auto* entry = static_cast<const hlr_plugin*>(dlsym(handle, HLR_PLUGIN_ENTRY_SYMBOL));
+  if (!entry)
+    throw Error("not a hilorl plugin: " + path + " has no exported symbol '" HLR_PLUGIN_ENTRY_SYMBOL "'");
+  if (entry->abi.major != HLR_ABI_VERSION_MAJOR) {
+    hlr_version ours = HLR_ABI_VERSION_INIT;
+    throw Error("plugin " + path + " was built for hilorl ABI " + version_string(entry->abi) +
+                " but this runtime has ABI " + version_string(ours) + " (the major versions must match)");
+  }
+  if (entry->struct_size < sizeof(hlr_plugin) || !entry->components)
+    throw Error("plugin " + path + ": malformed hlr_plugin_entry (struct_size " +
+                std::to_string(entry->struct_size) + ", expected at least " + std::to_string(sizeof(hlr_plugin)) + ")");
+  for (uint32_t i = 0; i < entry->component_count; ++i) {
+    const hlr_component& c = entry->components[i];
+    if (!c.id || !*c.id || !c.create || !c.api)
+      throw Error("plugin " + path + ": component " + std::to_string(i) + " has no id, create function or api table");
+  }
+  if (entry->init) {
+    hlr_status st = entry->init(host);
+    if (st != HLR_OK) throw Error("plugin " + path + ": init failed with status " + std::to_string(st));
+  }
+  lib->entry_ = entry;
+  return lib;
+}
+
+PluginLibrary::~PluginLibrary() {
+  if (entry_ && entry_->deinit) entry_->deinit();
+  if (handle_) dlclose(handle_);
+}
+
+std::string PluginLibrary::abi_version() const { return version_string(entry_->abi); }
+
+void Registry::load_file(const std::string& path) {
+  std::error_code ec;
+  fs::path canon = fs::weakly_canonical(fs::absolute(path), ec);
+  std::string p = ec ? path : canon.string();
+  for (const auto& lib : libraries_)
+    if (lib->path() == p) return;  // the same file seen twice on the search path
+  auto lib = PluginLibrary::open(p, host_);
+  const hlr_plugin& e = lib->entry();
+  for (uint32_t i = 0; i < e.component_count; ++i) {
+    const hlr_component* c = &e.components[i];
+    for (uint32_t j = 0; j < i; ++j)
+      if (std::string(e.components[j].id) == c->id)
+        throw Error("component id '" + std::string(c->id) + "' appears twice in " + p);
+    if (const ComponentRecord* other = find(c->id))
+      throw Error("duplicate component id '" + std::string(c->id) + "': provided by both " +
+                  other->library->path() + " and " + p);
+  }
+  for (uint32_t i = 0; i < e.component_count; ++i) components_.push_back({&e.components[i], lib});
+  libraries_.push_back(std::move(lib));
+}
+
+void Registry::load_path(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    std::vector<std::string> files;
+    for (const auto& f : fs::directory_iterator(path, ec))
+      if (f.is_regular_file() && f.path().extension() == ".so") files.push_back(f.path().string());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) load_file(f);
+  } else {
+    load_file(path);
+  }
+}
+
+std::vector<std::string> Registry::search_path() {
+  std::vector<std::string> out;
+  if (const char* env = std::getenv("HILORL_PLUGIN_PATH")) {
+    std::string s(env);
+    size_t start = 0;
+    while (start <= s.size()) {
+      size_t end = s.find(':', start);
+      if (end == std::string::npos) end = s.size();
+      // An empty element would mean the current directory: never search it implicitly.
+      if (end > start) out.push_back(s.substr(start, end - start));
+      start = end + 1;
+    }
+  }
+  // The binary is in bin/ (HILORL_BIN_TO_PLUGINS) and libhilorl.so in lib/ (HILORL_LIB_TO_PLUGINS).
+  for (const fs::path& here : own_locations()) {
+    for (const char* rel : {HILORL_BIN_TO_PLUGINS, HILORL_LIB_TO_PLUGINS}) {
+      std::error_code ec;
+      fs::path p = fs::weakly_canonical(here / rel, ec);
+      if (!ec && fs::is_directory(p, ec) && std::find(out.begin(), out.end(), p.string()) == out.end())
+        out.push_back(p.string());
+    }
+  }
+  return out;
+}
+
+void Registry::load_search_path() {
+  for (const auto& dir : search_path()) {
+    std::error_code ec;
+    if (fs::exists(dir, ec)) load_path(dir);
+  }
+}
+
+const ComponentRecord* Registry::find(const std::string& id) const {
+  for (const auto& c : components_)
+    if (id == c.component->id) return &c;
+  return nullptr;
+}
+
+std::vector<std::string> Registry::ids(uint32_t kind) const {
+  std::vector<std::string> out;
+  for (const auto& c : components_)
+    if (c.component->kind == kind) out.emplace_back(c.component->id);
+  return out;
+}
+
+const ComponentRecord& Registry::get(const std::string& id, uint32_t kind) const {
+  const ComponentRecord* c = find(id);
+  if (c && c->component->kind == kind) return *c;
+  std::string known;
+  for (const auto& k : ids(kind)) known += (known.empty() ? "" : ", ") + k;
+  if (c)
+    throw Error("component '" + id + "' is a " + c->kind_name() + ", not a " + kind_name(kind));
+  throw Error("no " + std::string(kind_name(kind)) + " component with id '" + id + "' is loaded (loaded: " +
+              (known.empty() ? "none" : known) + ")");
+}
+
+}  // namespace hilorl
