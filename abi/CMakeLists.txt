@@ -7,3 +7,5 @@ target_include_directories(hilorl_abi INTERFACE
 # The C++ helper uses nlohmann-json (header-only).
 target_link_libraries(hilorl_abi INTERFACE nlohmann_json::nlohmann_json)
 install(DIRECTORY include/hilorl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set_target_properties(hilorl_abi PROPERTIES EXPORT_NAME abi)
+install(TARGETS hilorl_abi EXPORT hilorlTargets)

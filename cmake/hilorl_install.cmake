@@ -1,1 +1,14 @@
-
+# The installed package: find_package(hilorl) gives hilorl::abi (the plugin headers),
+# hilorl::hilorl (libhilorl.so) and hilorl_add_plugin(); pkg-config gives hilorl.
+include(CMakePackageConfigHelpers)
+set(HILORL_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/hilorl")
+install(EXPORT hilorlTargets NAMESPACE hilorl:: DESTINATION "${HILORL_CMAKE_DIR}")
+configure_package_config_file("${CMAKE_SOURCE_DIR}/cmake/hilorlConfig.cmake.in"
+  "${CMAKE_BINARY_DIR}/hilorlConfig.cmake" INSTALL_DESTINATION "${HILORL_CMAKE_DIR}")
+write_basic_package_version_file("${CMAKE_BINARY_DIR}/hilorlConfigVersion.cmake"
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES "${CMAKE_BINARY_DIR}/hilorlConfig.cmake" "${CMAKE_BINARY_DIR}/hilorlConfigVersion.cmake"
+  "${CMAKE_SOURCE_DIR}/cmake/hilorl_plugin.cmake" "${CMAKE_SOURCE_DIR}/cmake/hilorl_plugin.map"
+  DESTINATION "${HILORL_CMAKE_DIR}")
+configure_file("${CMAKE_SOURCE_DIR}/cmake/hilorl.pc.in" "${CMAKE_BINARY_DIR}/hilorl.pc" @ONLY)
+install(FILES "${CMAKE_BINARY_DIR}/hilorl.pc" DESTINATION "${CMAKE_INSTALL_LIBDIR}/pkgconfig")

@@ -1,1 +1,4 @@
-# filled in below
+add_executable(c_host c_host/main.c)
+target_link_libraries(c_host PRIVATE hilorl::hilorl)
+# examples/expert_predicates is a separate project built against the *installed* hilorl
+# (find_package(hilorl)); the tests build it that way.

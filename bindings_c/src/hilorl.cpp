@@ -1,0 +1,130 @@
+// libhilorl.so: the C embedding API over the core. Exceptions stop here.
+#include "hilorl/hilorl.h"
+
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "hilorl/core/components.hpp"
+#include "hilorl/core/registry.hpp"
+
+struct hilorl_runtime {
+  hilorl::Registry registry;
+  std::string error;
+  std::vector<std::string> plugin_versions;
+};
+
+struct hilorl_env {
+  std::unique_ptr<hilorl::Environment> env;
+  std::string error;
+};
+
+namespace {
+
+// Run fn; on an exception store its message in `error` and return a status.
+template <class F>
+hlr_status guarded(std::string& error, F&& fn) {
+  try {
+    fn();
+    error.clear();
+    return HLR_OK;
+  } catch (const std::exception& e) {
+    error = e.what();
+  } catch (...) {
+    error = "unknown error";
+  }
+  return HLR_ERR_INTERNAL;
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* hilorl_version(void) { return HILORL_VERSION; }
+hlr_version hilorl_abi_version(void) { return HLR_ABI_VERSION_INIT; }
+
+hilorl_runtime* hilorl_runtime_create(void) {
+  try {
+    return new hilorl_runtime();
+  } catch (...) {
+    return nullptr;
+  }
+}
+
+void hilorl_runtime_destroy(hilorl_runtime* rt) { delete rt; }
+
+const char* hilorl_runtime_last_error(const hilorl_runtime* rt) { return rt ? rt->error.c_str() : "runtime is NULL"; }
+
+hlr_status hilorl_runtime_load_plugin(hilorl_runtime* rt, const char* path) {
+  if (!rt) return HLR_ERR_INVALID_ARGUMENT;
+  if (!path) {
+    rt->error = "load_plugin: path is NULL";
+    return HLR_ERR_INVALID_ARGUMENT;
+  }
+  return guarded(rt->error, [&] { rt->registry.load_path(path); });
+}
+
+hlr_status hilorl_runtime_load_search_path(hilorl_runtime* rt) {
+  if (!rt) return HLR_ERR_INVALID_ARGUMENT;
+  return guarded(rt->error, [&] { rt->registry.load_search_path(); });
+}
+
+uint32_t hilorl_runtime_component_count(const hilorl_runtime* rt) {
+  return rt ? static_cast<uint32_t>(rt->registry.components().size()) : 0;
+}
+
+hlr_status hilorl_runtime_component(const hilorl_runtime* rt, uint32_t index, hilorl_component_info* out) {
+  if (!rt || !out) return HLR_ERR_INVALID_ARGUMENT;
+  const auto& cs = rt->registry.components();
+  if (index >= cs.size()) return HLR_ERR_INVALID_ARGUMENT;
+  const auto& c = cs[index];
+  hilorl_component_info info{sizeof(hilorl_component_info), c.component->kind, c.component->id,
+                             c.component->description ? c.component->description : "",
+                             c.library->path().c_str(), c.library->entry().version ? c.library->entry().version : ""};
+  uint32_t n = out->struct_size && out->struct_size < sizeof info ? out->struct_size : sizeof info;
+  std::memcpy(out, &info, n);
+  out->struct_size = n;
+  return HLR_OK;
+}
+
+hilorl_env* hilorl_env_create(hilorl_runtime* rt, const char* id, const char* config_json) {
+  if (!rt) return nullptr;
+  hilorl_env* out = nullptr;
+  guarded(rt->error, [&] {
+    if (!id) throw hilorl::Error("env_create: id is NULL");
+    auto h = std::make_unique<hilorl_env>();
+    h->env = std::make_unique<hilorl::Environment>(rt->registry.get(id, HLR_KIND_ENV), config_json ? config_json : "",
+                                                   rt->registry.host());
+    out = h.release();
+  });
+  return out;
+}
+
+void hilorl_env_destroy(hilorl_env* env) { delete env; }
+const char* hilorl_env_last_error(const hilorl_env* env) { return env ? env->error.c_str() : "env is NULL"; }
+const hlr_env_spec* hilorl_env_spec(const hilorl_env* env) { return env ? &env->env->spec() : nullptr; }
+uint32_t hilorl_env_observation_dim(const hilorl_env* env) { return env ? env->env->obs_dim() : 0; }
+uint32_t hilorl_env_action_dim(const hilorl_env* env) { return env ? env->env->act_dim() : 0; }
+
+hlr_status hilorl_env_reset(hilorl_env* env, uint64_t seed, double* obs) {
+  if (!env || !obs) return HLR_ERR_INVALID_ARGUMENT;
+  return guarded(env->error, [&] { env->env->reset(seed, obs); });
+}
+
+hlr_status hilorl_env_step(hilorl_env* env, const double* action, double* obs, double* reward, uint32_t* terminated,
+                           uint32_t* truncated) {
+  if (!env || !action || !obs) return HLR_ERR_INVALID_ARGUMENT;
+  return guarded(env->error, [&] {
+    hlr_step_result r = env->env->step(action, obs);
+    if (reward) *reward = r.reward;
+    if (terminated) *terminated = r.terminated;
+    if (truncated) *truncated = r.truncated;
+  });
+}
+
+hlr_status hilorl_env_metrics(hilorl_env* env, double* out) {
+  if (!env || !out) return HLR_ERR_INVALID_ARGUMENT;
+  return guarded(env->error, [&] { env->env->metrics(out); });
+}
+
+}  // extern "C"

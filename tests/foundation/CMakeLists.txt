@@ -1,0 +1,50 @@
+include(GoogleTest)
+# Deliberately broken plugins live outside the plugin folder, so only the tests load them.
+set(_bad_dir "${CMAKE_BINARY_DIR}/test-plugins")
+foreach(_p bad_abi c_plugin)
+  if(_p STREQUAL "c_plugin")
+    hilorl_add_plugin(test_${_p} SOURCES plugins/${_p}.c NO_INSTALL)
+    target_compile_options(test_${_p} PRIVATE -std=c11 -pedantic -Werror)
+  else()
+    hilorl_add_plugin(test_${_p} SOURCES plugins/${_p}.cpp NO_INSTALL)
+  endif()
+  set_target_properties(test_${_p} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${_bad_dir}")
+endforeach()
+foreach(_p dup_a dup_b)
+  hilorl_add_plugin(test_${_p} SOURCES plugins/dup.cpp NO_INSTALL)
+  set_target_properties(test_${_p} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${_bad_dir}")
+endforeach()
+add_library(test_no_entry MODULE plugins/no_entry.cpp)
+set_target_properties(test_no_entry PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY "${_bad_dir}")
+
+# The ABI headers compile as C11 and as C++20 with warnings as errors.
+add_library(test_abi_headers OBJECT abi_headers.c abi_headers.cpp)
+target_link_libraries(test_abi_headers PRIVATE hilorl::abi)
+target_compile_options(test_abi_headers PRIVATE -Werror $<$<COMPILE_LANGUAGE:C>:-pedantic>)
+
+add_executable(test_foundation test_loader.cpp test_sdk.cpp test_waypoints.cpp $<TARGET_OBJECTS:test_abi_headers>)
+target_link_libraries(test_foundation PRIVATE hilorl::core GTest::gtest_main)
+add_dependencies(test_foundation test_bad_abi test_c_plugin test_dup_a test_dup_b test_no_entry hilorl_testenvs)
+target_compile_definitions(test_foundation PRIVATE
+  BAD_DIR="${_bad_dir}" PLUGIN_DIR="${HILORL_PLUGIN_OUTPUT_DIR}" CURRENT_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+gtest_discover_tests(test_foundation)
+
+# Every shipped plugin exports exactly one dynamic symbol.
+add_test(NAME plugin_symbols COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.sh "${HILORL_PLUGIN_OUTPUT_DIR}")
+# The CLI, the C host and the Python host.
+add_test(NAME cli_plugins_lists_waypoints COMMAND sh -c "$<TARGET_FILE:hilorl> plugins --json | grep -q '\"env.waypoints\"'")
+add_test(NAME cli_rollout_json COMMAND sh -c
+  "$<TARGET_FILE:hilorl> rollout --env env.waypoints --episodes 5 --json > rollout.json && for k in episodes mean_return mean_length metrics steps_per_second; do grep -q \\\"$k\\\" rollout.json || exit 1; done")
+add_test(NAME cli_bad_config_names_key COMMAND sh -c
+  "$<TARGET_FILE:hilorl> rollout --env env.waypoints --env-config '{\"radus\": 1}' 2>&1 | grep -q \"unknown config key 'env.waypoints.radus' (did you mean 'radius'?)\"")
+add_test(NAME c_host_steps_env COMMAND c_host env.waypoints)
+set_tests_properties(c_host_steps_env PROPERTIES PASS_REGULAR_EXPRESSION "episode: 60 steps")
+find_program(PYTHON3 python3)
+if(PYTHON3)
+  add_test(NAME python_host_steps_env COMMAND ${PYTHON3} ${CMAKE_SOURCE_DIR}/examples/python_host/host.py $<TARGET_FILE:hilorl_shared>)
+  set_tests_properties(python_host_steps_env PROPERTIES PASS_REGULAR_EXPRESSION "episode: 60 steps")
+endif()
+# Install into a fresh prefix, build the third-party plugin against it, load it with the installed hilorl.
+add_test(NAME install_and_third_party_plugin COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh
+  "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}/examples/expert_predicates" "${CMAKE_CURRENT_BINARY_DIR}/install-check")
+set_tests_properties(install_and_third_party_plugin PROPERTIES LABELS "install" RUN_SERIAL TRUE)

@@ -1,0 +1,20 @@
+#!/bin/sh
+# Install into a fresh prefix; the installed hilorl finds its plugins with no environment
+# variable; a third-party plugin builds with find_package(hilorl) and loads.
+set -eu
+build="$1"; example="$2"; work="$3"
+rm -rf "$work"; mkdir -p "$work"
+prefix="$work/prefix"
+cmake --install "$build" --prefix "$prefix" > "$work/install.log"
+unset HILORL_PLUGIN_PATH || true
+cd "$work"   # not the build tree: nothing may be found relative to the current directory
+"$prefix/bin/hilorl" plugins | tee plugins.txt
+grep -q "env.waypoints" plugins.txt
+grep -q "$prefix/lib" plugins.txt
+test -f "$prefix/include/hilorl/abi.h" && test -f "$prefix/include/hilorl/hilorl.h"
+test -n "$(ls "$prefix"/lib*/pkgconfig/hilorl.pc "$prefix"/lib/*/pkgconfig/hilorl.pc 2>/dev/null)"
+cmake -S "$example" -B "$work/example" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release > "$work/example.log"
+cmake --build "$work/example" >> "$work/example.log"
+"$prefix/bin/hilorl" --plugin "$work/example/nearer_predicates.so" plugins | tee plugins2.txt
+grep -q "predicates.nearer" plugins2.txt
+echo "install check passed"

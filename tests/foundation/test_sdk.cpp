@@ -1,0 +1,68 @@
+// The C++ helper's config validation and save-blob reader.
+#include <gtest/gtest.h>
+
+#include "hilorl/cpp/plugin.hpp"
+
+using namespace hilorl::sdk;
+
+TEST(Config, DefaultsAreResolved) {
+  Config c("", R"({"a": 1, "b": {"c": 2}})", "x.y");
+  EXPECT_EQ(c.get<int>("a"), 1);
+  EXPECT_EQ(c.json_value()["b"]["c"], 2);
+}
+
+TEST(Config, NestedKeysMergeAndUnknownNestedKeyIsNamed) {
+  Config c(R"({"b": {"c": 5}})", R"({"a": 1, "b": {"c": 2, "d": 3}})", "x");
+  EXPECT_EQ(c.json_value()["b"]["c"], 5);
+  EXPECT_EQ(c.json_value()["b"]["d"], 3);
+  try {
+    Config bad(R"({"b": {"dd": 5}})", R"({"a": 1, "b": {"c": 2, "d": 3}})", "x");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'x.b.dd'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("did you mean 'd'?"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Config, WrongTypeNamesTheKey) {
+  Config c(R"({"a": "one"})", R"({"a": 1})", "x");
+  try {
+    c.get<int>("a");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("x.a"), std::string::npos);
+  }
+}
+
+TEST(Config, NonObjectIsRejected) {
+  EXPECT_THROW(Config("[1,2]", "{}", "x"), Error);
+}
+
+TEST(Config, FarKeysGetNoSuggestion) {
+  try {
+    Config("{\"zzzzzzzz\": 1}", R"({"alpha": 1})", "x");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).find("did you mean"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Blob, ReaderRejectsTruncationAndBadMagic) {
+  Writer w;
+  w.put<uint32_t>(0xABCD);
+  w.put<uint32_t>(1);
+  w.put_vector(std::vector<double>{1, 2, 3});
+  Reader ok(w.bytes.data(), w.bytes.size(), "t");
+  ok.expect_magic(0xABCD, 1);
+  EXPECT_EQ(ok.get_vector<double>().size(), 3u);
+  ok.expect_end();
+  for (size_t cut = 0; cut < w.bytes.size(); ++cut) {
+    Reader r(w.bytes.data(), cut, "t");
+    EXPECT_THROW({
+      r.expect_magic(0xABCD, 1);
+      r.get_vector<double>();
+    }, Error) << "cut at " << cut;
+  }
+  Reader bad(w.bytes.data(), w.bytes.size(), "t");
+  EXPECT_THROW(bad.expect_magic(0xBEEF, 1), Error);
+}
