@@ -18,3 +18,6 @@ target_compile_definitions(hilorl_core PRIVATE
 target_link_libraries(hilorl_core PUBLIC hilorl::abi nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
 
 add_subdirectory(cli)
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/conformance/CMakeLists.txt")
+  add_subdirectory(conformance)
+endif()
