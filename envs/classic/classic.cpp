@@ -91,7 +91,7 @@ class Pendulum : public sdk::Env {
 
 // ---------------------------------------------------------------- point reach
 constexpr const char* kReachDefaults =
-    R"({"max_episode_steps": 50, "step_size": 0.1, "goal_radius": 0.05})";
+    R"({"max_episode_steps": 50, "step_size": 0.1, "goal_radius": 0.1})";
 
 class Reach : public sdk::Env {
  public:

@@ -13,6 +13,14 @@ namespace hilorl::nn {
 
 using sdk::Error;
 
+// A length-prefixed array in the format of sdk::Writer::put_vector / sdk::Reader::get_vector.
+template <class V>
+static void put_span(sdk::Writer& w, const V* data, size_t n) {
+  w.put<uint64_t>(n);
+  const auto* p = reinterpret_cast<const uint8_t*>(data);
+  w.bytes.insert(w.bytes.end(), p, p + n * sizeof(V));
+}
+
 // ---------------------------------------------------------------- Rng
 static uint64_t splitmix64(uint64_t& x) {
   uint64_t z = (x += 0x9e3779b97f4a7c15ull);
@@ -234,7 +242,7 @@ void Mlp<S>::save(sdk::Writer& w) const {
   for (int s : sizes_) w.put<uint32_t>(static_cast<uint32_t>(s));
   w.put<uint32_t>(static_cast<uint32_t>(hidden_));
   w.put<uint32_t>(static_cast<uint32_t>(output_));
-  w.put_vector(params_);
+  put_span(w, params_.data(), params_.size());
 }
 
 template <class S>
@@ -250,7 +258,7 @@ void Mlp<S>::load(sdk::Reader& r, const std::string& what) {
     r.fail(what + ": activations differ");
   std::vector<S> p = r.get_vector<S>(params_.size());
   if (p.size() != params_.size()) r.fail(what + ": parameter count differs");
-  params_ = std::move(p);
+  params_.assign(p.begin(), p.end());
 }
 
 // ---------------------------------------------------------------- losses
@@ -305,8 +313,8 @@ void Adam<S>::save(sdk::Writer& w) const {
   w.put<uint32_t>(kAdamMagic);
   w.put<uint32_t>(sizeof(S));
   w.put<uint64_t>(t_);
-  w.put_vector(m_);
-  w.put_vector(v_);
+  put_span(w, m_.data(), m_.size());
+  put_span(w, v_.data(), v_.size());
 }
 
 template <class S>
@@ -316,7 +324,9 @@ void Adam<S>::load(sdk::Reader& r, const std::string& what) {
   uint64_t t = r.get<uint64_t>();
   std::vector<S> m = r.get_vector<S>(m_.size()), v = r.get_vector<S>(v_.size());
   if (m.size() != m_.size() || v.size() != v_.size()) r.fail(what + ": moment size differs");
-  t_ = t, m_ = std::move(m), v_ = std::move(v);
+  t_ = t;
+  m_.assign(m.begin(), m.end());
+  v_.assign(v.begin(), v.end());
 }
 
 // ---------------------------------------------------------------- RunningNorm

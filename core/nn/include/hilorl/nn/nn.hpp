@@ -29,6 +29,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/StdVector>
 
 #include "hilorl/cpp/plugin.hpp"  // sdk::Writer / sdk::Reader / sdk::Error
 
@@ -48,6 +49,12 @@ class Rng {
   uint64_t below(uint64_t n);                                                // [0, n), unbiased
   uint64_t s[4];
 };
+
+// Buffers aligned to Eigen's widest packet: element-wise kernels then split a buffer into scalar
+// head / vector body at the same place every time, so results do not depend on where malloc
+// put the buffer (bit-identical runs and save / load replays).
+template <class S>
+using AlignedVector = std::vector<S, Eigen::aligned_allocator<S>>;
 
 // ---------------------------------------------------------------- layers and networks
 enum class Activation : uint32_t { identity = 0, relu = 1, tanh = 2 };
@@ -114,7 +121,7 @@ class Mlp {
   std::vector<int> sizes_;
   Activation hidden_ = Activation::relu, output_ = Activation::identity;
   std::vector<size_t> w_off_, b_off_;
-  std::vector<S> params_, grads_;
+  AlignedVector<S> params_, grads_;
   int capacity_ = 0, batch_ = 0;
   std::vector<Mat> act_;     // act_[0] = input copy, act_[l+1] = output of layer l
   Mat delta_a_, delta_b_;    // ping-pong buffers for dloss/dz
@@ -154,7 +161,7 @@ class Adam {
 
  private:
   AdamConfig cfg_;
-  std::vector<S> m_, v_;
+  AlignedVector<S> m_, v_;
   uint64_t t_ = 0;
 };
 
