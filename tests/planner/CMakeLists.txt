@@ -1,0 +1,5 @@
+add_executable(test_planner_dlm test_dlm.cpp)
+target_link_libraries(test_planner_dlm PRIVATE hilorl_dlm_model hilorl::abi GTest::gtest_main ${CMAKE_DL_LIBS})
+target_compile_definitions(test_planner_dlm PRIVATE DLM_PLUGIN="$<TARGET_FILE:hilorl_planner_dlm>")
+add_dependencies(test_planner_dlm hilorl_planner_dlm)
+gtest_discover_tests(test_planner_dlm)
