@@ -77,6 +77,9 @@ class Model {
  private:
   void reserve(uint32_t batch);
   void noise_factors(uint32_t layer, uint32_t sample, float* f) const;
+  // The head inputs of the hard circuit for one input vector x (C + 1 entries).
+  void hard_head(const std::vector<std::vector<uint32_t>>& choice, std::vector<double>& x,
+                 std::vector<double>& h) const;
 
   Shape shape_;
   std::vector<uint32_t> cin_;        // C_l, the inputs of layer l (its row length is C_l + 1)

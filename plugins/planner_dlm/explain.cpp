@@ -11,8 +11,10 @@
 //    kept until the decision no longer depends on the rest: for every assignment of the kept
 //    ones, d_o' stays on one side whatever the rest contribute. The decision is then an exact
 //    boolean function of the kept variables.
-// 3. Formula: that function as a DNF (Quine-McCluskey prime implicants, greedy cover) with each
-//    variable replaced by its formula. P* = the inputs the kept formulas read.
+// 3. Formula: when the kept formulas read at most 14 inputs, the decision is tabulated over
+//    those inputs with the hard circuit and minimised (Quine-McCluskey prime implicants, greedy
+//    cover) into a DNF over p<i>; P* = the inputs that DNF uses. Otherwise the DNF is over the
+//    kept head formulas, each substituted in; P* = the inputs they read.
 // If more than max_channels variables would be needed, the most relevant max_channels are
 // used with the rest taken as 0, and the explanation is marked inexact.
 #include <algorithm>
@@ -120,7 +122,57 @@ std::vector<Implicant> minimise(const std::vector<uint32_t>& on, uint32_t m) {
   return chosen;
 }
 
+// The DNF of the function true on `on` over m variables named by name(v); the variables it
+// uses go to *used. "TRUE" / "FALSE" for constants.
+template <class Name>
+std::string dnf(const std::vector<uint32_t>& on, uint32_t m, Name&& name, std::vector<uint32_t>* used) {
+  used->clear();
+  if (on.empty()) return "FALSE";
+  if (on.size() == (size_t{1} << m)) return "TRUE";
+  std::vector<Implicant> terms = minimise(on, m);
+  uint32_t mask = 0;
+  std::string out;
+  for (size_t t = 0; t < terms.size(); ++t) {
+    std::string term;
+    int lits = 0;
+    for (uint32_t v = 0; v < m; ++v) {
+      if (!(terms[t].care >> v & 1u)) continue;
+      mask |= 1u << v;
+      const std::string n = name(v);
+      const std::string lit = (terms[t].bits >> v & 1u) ? n : (n.rfind("NOT ", 0) == 0 ? n.substr(4) : "NOT " + n);
+      term += (lits++ ? " AND " : "") + lit;
+    }
+    if (lits > 1 && terms.size() > 1) term = "(" + term + ")";
+    out += (t ? " OR " : "") + term;
+  }
+  for (uint32_t v = 0; v < m; ++v)
+    if (mask >> v & 1u) used->push_back(v);
+  return out;
+}
+
+constexpr size_t kMaxInputTable = 14;  // inputs tabulated directly (2^14 circuit evaluations)
+
 }  // namespace
+
+void Model::hard_head(const std::vector<std::vector<uint32_t>>& choice, std::vector<double>& x,
+                      std::vector<double>& h) const {
+  const uint32_t K = shape_.width, D = shape_.depth;
+  std::vector<double> cur(x), nxt;
+  cur[shape_.inputs] = 1.0;
+  for (uint32_t l = 0; l < D; ++l) {
+    nxt.assign(l + 1 < D ? cin_[l + 1] + 1 : head_in_, 0.0);
+    for (uint32_t k = 0; k < K; ++k) {
+      const double a0 = cur[choice[l][2 * k]];
+      const double a1 = k >= K / 2 ? 1.0 - cur[choice[l][2 * k + 1]] : cur[choice[l][2 * k + 1]];
+      const uint32_t q = k / (K / 4);
+      nxt[k] = (q == 0 || q == 2) ? a0 * a1 : a0 + a1 - a0 * a1;
+    }
+    if (shape_.residual) std::copy(cur.begin(), cur.begin() + cin_[l], nxt.begin() + K);
+    if (l + 1 < D) nxt[cin_[l + 1]] = 1.0;
+    cur.swap(nxt);
+  }
+  h = cur;
+}
 
 Explanation Model::explain(uint32_t option, uint32_t max_channels) const {
   const uint32_t K = shape_.width, D = shape_.depth, n = shape_.options;
@@ -162,6 +214,7 @@ Explanation Model::explain(uint32_t option, uint32_t max_channels) const {
   std::vector<Node> vars;
   std::vector<std::vector<double>> delta;  // [var][t]
   std::map<std::string, size_t> by_text;
+  std::vector<uint32_t> var_head;  // a head input carrying each variable
   for (uint32_t i = 0; i < head_in_; ++i) {
     Node nd = i < K ? channel(D - 1, i) : input(D - 1, i - K);
     for (size_t t = 0; t < m_o; ++t) {
@@ -170,7 +223,7 @@ Explanation Model::explain(uint32_t option, uint32_t max_channels) const {
     }
     if (nd.kind != 2) continue;
     auto [it, fresh] = by_text.try_emplace(nd.text, vars.size());
-    if (fresh) vars.push_back(nd), delta.emplace_back(m_o, 0.0);
+    if (fresh) vars.push_back(nd), delta.emplace_back(m_o, 0.0), var_head.push_back(i);
     for (size_t t = 0; t < m_o; ++t)
       delta[it->second][t] += W[static_cast<size_t>(option) * head_in_ + i] - W[static_cast<size_t>(others[t]) * head_in_ + i];
   }
@@ -207,40 +260,45 @@ Explanation Model::explain(uint32_t option, uint32_t max_channels) const {
     if (m == cap || m == order.size()) break;
   }
 
-  std::vector<uint32_t> on;
-  for (uint32_t c = 0; c < (1u << m); ++c) {
-    bool all = true;
-    for (size_t t = 0; t < m_o && all; ++t) {
+  auto decide = [&](auto&& value_of) {  // does o win when kept variable v has value_of(v)?
+    for (size_t t = 0; t < m_o; ++t) {
       double d = base[t];
       for (uint32_t v = 0; v < m; ++v)
-        if (c >> v & 1u) d += delta[order[v]][t];
-      all = wins(t, d);
+        if (value_of(v)) d += delta[order[v]][t];
+      if (!wins(t, d)) return false;
     }
-    if (all) on.push_back(c);
-  }
+    return true;
+  };
   Explanation ex;
   ex.exact = exact;
-  if (on.empty()) {
-    ex.formula = "FALSE";
-  } else if (on.size() == (size_t{1} << m)) {
-    ex.formula = "TRUE";
-  } else {
-    std::vector<Implicant> terms = minimise(on, m);
-    std::vector<uint32_t> leaves;
-    for (size_t t = 0; t < terms.size(); ++t) {
-      std::string term;
-      int lits = 0;
-      for (uint32_t v = 0; v < m; ++v) {
-        if (!(terms[t].care >> v & 1u)) continue;
-        const Node& nd = vars[order[v]];
-        leaves = merge_leaves(leaves, nd.leaves);
-        term += (lits++ ? " AND " : "") + ((terms[t].bits >> v & 1u) ? nd.text : negate(nd).text);
-      }
-      if (lits > 1 && terms.size() > 1) term = "(" + term + ")";
-      ex.formula += (t ? " OR " : "") + term;
+  std::vector<uint32_t> support;
+  for (uint32_t v = 0; v < m; ++v) support = merge_leaves(support, vars[order[v]].leaves);
+
+  if (support.size() <= kMaxInputTable) {
+    // Few inputs: tabulate the decision over the inputs themselves (the hard circuit on every
+    // assignment of the support) and minimise over them: the simplest faithful formula.
+    std::vector<uint32_t> head_index(m);
+    for (uint32_t v = 0; v < m; ++v) head_index[v] = var_head[order[v]];
+    std::vector<double> x(cin_[0] + 1, 0.0), h;
+    std::vector<uint32_t> on;
+    for (uint32_t a = 0; a < (1u << support.size()); ++a) {
+      for (size_t j = 0; j < support.size(); ++j) x[support[j]] = (a >> j) & 1u;
+      hard_head(choice, x, h);
+      if (decide([&](uint32_t v) { return h[head_index[v]] > 0.5; })) on.push_back(a);
     }
-    ex.indices = leaves;
+    ex.formula = dnf(on, static_cast<uint32_t>(support.size()),
+                     [&](uint32_t j) { return "p" + std::to_string(support[j]); }, &ex.indices);
+    for (auto& i : ex.indices) i = support[i];
+    std::sort(ex.indices.begin(), ex.indices.end());
+    return ex;
   }
+  // Many inputs: tabulate over the kept head formulas and substitute them.
+  std::vector<uint32_t> on;
+  for (uint32_t c = 0; c < (1u << m); ++c)
+    if (decide([&](uint32_t v) { return (c >> v) & 1u; })) on.push_back(c);
+  std::vector<uint32_t> used;
+  ex.formula = dnf(on, m, [&](uint32_t v) { return vars[order[v]].text; }, &used);
+  for (uint32_t v : used) ex.indices = merge_leaves(ex.indices, vars[order[v]].leaves);
   return ex;
 }
 
