@@ -1,0 +1,118 @@
+// The four option skills (the paper's accelerate, decelerate, merge left, merge right): a start
+// state sampler, a shaped reward and a done test each. Rewards are dense and bounded so a DDPG
+// learner gets signal from the first step: lateral error to the skill's lane, heading, speed
+// error to the skill's goal speed; +1 while the done test holds; -3 on a crash or leaving the road.
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "highway_sim.hpp"
+
+namespace highway {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+double wrap(double x) { return x - 2 * kPi * std::floor((x + kPi) / (2 * kPi)); }
+}  // namespace
+
+void Sim::clear_around(int32_t lane, double x_from, double x_to) {
+  // Remove traffic (never the ego) from a stretch of a lane, keeping the overtake car's index.
+  const uint32_t bit = 1u << lane;
+  std::vector<Vehicle> kept;
+  kept.reserve(v_.size());
+  int32_t new_car = -1;
+  for (int32_t i = 0; i < static_cast<int32_t>(v_.size()); ++i) {
+    const Vehicle& c = v_[i];
+    const bool drop = !c.is_ego && (c.lane_mask & bit) && c.x >= x_from && c.x <= x_to;
+    if (drop) continue;
+    if (i == overtake_car_) new_car = static_cast<int32_t>(kept.size());
+    kept.push_back(c);
+  }
+  v_.swap(kept);
+  overtake_car_ = new_car;
+  refresh();
+}
+
+void Sim::skill_reset(uint32_t skill, uint64_t seed) {
+  if (skill >= kSkillCount) throw std::out_of_range("skill index " + std::to_string(skill) + " out of range (4 skills)");
+  const int32_t lanes = cfg_.lanes_count;
+  if ((skill == kMergeLeft || skill == kMergeRight) && lanes < 2)
+    throw std::invalid_argument(std::string(skill_name(skill)) + " needs lanes_count >= 2");
+  reset(seed ^ (0x9e3779b97f4a7c15ULL * (skill + 1)));
+  // Start lane: any lane, or one that has the neighbour lane the merge goes to.
+  int32_t lo = 0, hi = lanes - 1;
+  if (skill == kMergeLeft) lo = 1;
+  if (skill == kMergeRight) hi = lanes - 2;
+  const int32_t lane = lo + static_cast<int32_t>(rng_.below(static_cast<uint32_t>(hi - lo + 1)));
+  Vehicle& e = v_[0];
+  e.y = lane_y(lane) + rng_.uniform(-0.5, 0.5);
+  e.heading = rng_.uniform(-0.03, 0.03);
+  if (skill == kAccelerate)
+    e.speed = rng_.uniform(15, 25);
+  else if (skill == kDecelerate)
+    e.speed = rng_.uniform(22, 30);
+  else
+    e.speed = rng_.uniform(20, 28);
+  e.speed = std::min(std::max(e.speed, cfg_.ego_speed_range[0]), cfg_.ego_speed_range[1]);
+  refresh();
+  // Clear the stretch the skill needs so its episodes start safe (traffic elsewhere stays).
+  const double x = e.x;
+  if (skill == kAccelerate) clear_around(lane, x - 20, x + 100);
+  if (skill == kDecelerate) clear_around(lane, x - 20, x + 25);
+  if (skill == kMergeLeft || skill == kMergeRight) {
+    const int32_t target = skill == kMergeLeft ? lane - 1 : lane + 1;
+    clear_around(lane, x - 40, x + 40);
+    clear_around(target, x - 40, x + 40);
+  }
+  const uint64_t keep_rng[4] = {rng_.state()[0], rng_.state()[1], rng_.state()[2], rng_.state()[3]};
+  begin_episode();
+  rng_.set_state(keep_rng);
+  if (skill == kMergeLeft) skill_lane_[kMergeLeft] = lane - 1;
+  if (skill == kMergeRight) skill_lane_[kMergeRight] = lane + 1;
+  // The target-lane feature l1 is drawn at random in skill episodes: the option policies must
+  // not learn to depend on it (the planner gives it meaning).
+  start_lane_ = static_cast<int32_t>(rng_.below(static_cast<uint32_t>(lanes)));
+}
+
+double Sim::skill_goal_speed(uint32_t skill) const {
+  const Vehicle& e = v_[0];
+  const double vmax = cfg_.ego_speed_range[1], vmin = cfg_.ego_speed_range[0];
+  if (skill == kAccelerate) return std::min(cfg_.reward_speed_range[1], vmax);
+  if (skill == kDecelerate) {
+    double goal = cfg_.reward_speed_range[0];
+    const int32_t f = front_in(0, e.lane);
+    if (f >= 0 && v_[f].x - e.x <= 60) goal = std::min(goal, v_[f].speed * std::cos(v_[f].heading) - 2);
+    return std::max(goal, vmin);
+  }
+  return skill_speed_[skill];
+}
+
+void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
+  if (skill >= kSkillCount) throw std::out_of_range("skill index " + std::to_string(skill) + " out of range (4 skills)");
+  const Vehicle& e = v_[0];
+  // accelerate / decelerate keep the lane the car is in; merges go to the lane chosen at start.
+  const int32_t lane = (skill == kAccelerate || skill == kDecelerate) ? e.lane : skill_lane_[skill];
+  const double ey = e.y - lane_y(lane);
+  const double psi = wrap(e.heading);
+  const double forward = e.speed * std::cos(psi);
+  const double goal = skill_goal_speed(skill);
+  const double dv = forward - goal;
+  double r = -std::min(std::abs(ey) / cfg_.lane_width, 1.5) - 0.5 * std::min(std::abs(psi) / 0.2, 1.0);
+  bool ok = std::abs(ey) <= 0.1 * cfg_.lane_width && std::abs(psi) <= 0.05;
+  if (skill == kAccelerate) {
+    r -= std::min(std::abs(dv) / 10, 1.0);
+    ok = ok && std::abs(dv) <= 1.0;
+  } else if (skill == kDecelerate) {
+    r -= std::min(std::max(dv, 0.0) / 10 + std::max(-dv, 0.0) / 20, 1.0);  // overshooting costs less
+    ok = ok && dv <= 0.5;
+  } else {
+    r -= 0.5 * std::min(std::abs(dv) / 10, 1.0);
+  }
+  if (ok) r += 1;
+  if (crashed_) r = -3, ok = false;
+  *reward = r;
+  *done = ok;
+}
+
+}  // namespace highway
