@@ -536,12 +536,18 @@ struct PredicatesAdapter : detail::Instance<T> {
 
 template <class T>
 struct PolicyAdapter : detail::Instance<T> {
+  uint32_t blob_flags = 0;  // the flags the cached blob was made with
   void init() {}
   static hlr_status save(void* s, uint32_t flags, uint8_t* buf, uint64_t cap, uint64_t* size) {
     hlr_status st = HLR_OK;
     hlr_status g = detail::guard<T>(s, "save", [&](auto& inst) {
-      // Serialise once per two-call pair: the second call copies the cached blob.
-      if (!buf || inst.blob.empty() || cap < inst.blob.size()) inst.blob = inst.impl->save(flags);
+      auto* a = static_cast<PolicyAdapter*>(s);
+      // Serialise once per two-call pair: the second call copies the cached blob (if it was made
+      // with the same flags: a size query without the replay must not answer a call with it).
+      if (!buf || inst.blob.empty() || cap < inst.blob.size() || a->blob_flags != flags) {
+        inst.blob = inst.impl->save(flags);
+        a->blob_flags = flags;
+      }
       st = detail::copy_out(inst.blob.data(), inst.blob.size(), buf, cap, size);
       if (st == HLR_OK) inst.blob.clear();
     });
