@@ -96,6 +96,14 @@ TEST_F(Ddpg, SaveWithoutReplayRestoresTheLearnerAndAnEmptyBuffer) {
   auto a = trained(ddpg, env, kSmall, 3);
   std::vector<uint8_t> small = a->save(0), full = a->save(HLR_POLICY_SAVE_REPLAY);
   EXPECT_LT(small.size() + 500 * 4 * 8, full.size());
+  // The two-call idiom must not hand out a blob made with other flags.
+  uint64_t n = 0;
+  ASSERT_EQ(a->api->save(a->self, 0, nullptr, 0, &n), HLR_ERR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(n, small.size());
+  std::vector<uint8_t> big(full.size() + 10);
+  ASSERT_EQ(a->api->save(a->self, HLR_POLICY_SAVE_REPLAY, big.data(), big.size(), &n), HLR_OK);
+  EXPECT_EQ(n, full.size());
+  EXPECT_TRUE(std::equal(full.begin(), full.end(), big.begin()));
   Policy b(ddpg, kSmall);
   ASSERT_EQ(b.bind(env, 3), HLR_OK);
   ASSERT_EQ(b.load(small), HLR_OK) << b.error();
