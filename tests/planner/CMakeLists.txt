@@ -3,3 +3,9 @@ target_link_libraries(test_planner_dlm PRIVATE hilorl_dlm_model hilorl::abi GTes
 target_compile_definitions(test_planner_dlm PRIVATE DLM_PLUGIN="$<TARGET_FILE:hilorl_planner_dlm>")
 add_dependencies(test_planner_dlm hilorl_planner_dlm)
 gtest_discover_tests(test_planner_dlm)
+
+add_executable(test_planner_mlp test_mlp.cpp)
+target_link_libraries(test_planner_mlp PRIVATE hilorl::abi GTest::gtest_main ${CMAKE_DL_LIBS})
+target_compile_definitions(test_planner_mlp PRIVATE MLP_PLUGIN="$<TARGET_FILE:hilorl_planner_mlp>")
+add_dependencies(test_planner_mlp hilorl_planner_mlp)
+gtest_discover_tests(test_planner_mlp)
