@@ -448,9 +448,12 @@ void Sim::move(Vehicle& c, double dt) const {
 void Sim::collide() {
   culler_.candidates(v_, order_, dt_, pairs_);
   if (profiling_) prof_.candidate_pairs += pairs_.size();
-  for (const auto& [i, j] : pairs_) {
-    Vehicle& a = v_[i];
-    Vehicle& b = v_[j];
+  for (const auto& [pi, pj] : pairs_) {
+    // Test each pair in a physical order (rear car first), not by id: the outcome then does not
+    // depend on how the cars are numbered either.
+    const bool swap = v_[pj].x < v_[pi].x || (v_[pj].x == v_[pi].x && v_[pj].y < v_[pi].y);
+    Vehicle& a = v_[swap ? pj : pi];
+    Vehicle& b = v_[swap ? pi : pj];
     const SatResult r = sat_test(rect_of(a), rect_of(b), a.speed * std::cos(a.heading) * dt_,
                                  a.speed * std::sin(a.heading) * dt_, b.speed * std::cos(b.heading) * dt_,
                                  b.speed * std::sin(b.heading) * dt_);

@@ -1,0 +1,345 @@
+// Episodes: determinism, save / restore, the scripted drives (lane keeper, constant braking,
+// overtaking), the skills' done tests, config validation and allocation-free steps.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+#include "drivers.hpp"
+#include "highway_sim.hpp"
+
+using namespace highway;
+
+// Count heap allocations to check that a step allocates nothing after warm-up.
+static std::atomic<uint64_t> g_allocs{0};
+void* operator new(std::size_t n) {
+  ++g_allocs;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+struct Outcome {
+  bool crashed = false, success = false;
+  uint32_t steps = 0;
+  double speed = 0;
+};
+
+template <class Policy>
+Outcome drive(Sim& sim, uint64_t seed, Policy&& policy) {
+  sim.reset(seed);
+  double o[kObsDim], act[2], m[kMetricCount];
+  sim.observe(o);
+  Outcome out;
+  for (uint32_t t = 0; t < sim.config().max_episode_steps(); ++t) {
+    policy(o, act);
+    const StepOut s = sim.step(act[0], act[1]);
+    sim.observe(o);
+    ++out.steps;
+    if (s.terminated) break;
+  }
+  sim.metrics(m);
+  out.crashed = m[0] > 0.5;
+  out.speed = m[1];
+  out.success = m[5] > 0.5;
+  return out;
+}
+
+}  // namespace
+
+TEST(Episode, SameSeedSameTrajectoryOtherSeedDiffers) {
+  Config c;
+  Sim a(c), b(c);
+  auto roll = [](Sim& s, uint64_t seed) {
+    s.reset(seed);
+    Rng rng(99);
+    std::vector<double> trace;
+    double o[kObsDim];
+    for (uint32_t t = 0; t < 60; ++t) {
+      const StepOut r = s.step(rng.uniform(-1, 1), rng.uniform(-0.1, 0.1));
+      s.observe(o);
+      trace.insert(trace.end(), o, o + kObsDim);
+      trace.push_back(r.reward);
+      if (r.terminated) break;
+    }
+    return trace;
+  };
+  const auto t1 = roll(a, 42), t2 = roll(b, 42), t3 = roll(a, 43);
+  EXPECT_EQ(t1, t2);
+  EXPECT_NE(t1, t3);
+  EXPECT_EQ(roll(a, 42), t1);  // a reused instance too
+}
+
+TEST(Episode, SaveRestoreContinuesExactly) {
+  Config c;
+  Sim sim(c);
+  sim.reset(7);
+  Rng rng(1);
+  double o[kObsDim], m1[kMetricCount], m2[kMetricCount];
+  for (int t = 0; t < 30; ++t) sim.step(drivers::idm_action((sim.observe(o), o), 30), rng.uniform(-0.02, 0.02));
+  const std::vector<uint8_t> blob = sim.save();
+  Rng actions(5);
+  std::vector<std::pair<double, double>> acts;
+  for (int t = 0; t < 40; ++t) acts.emplace_back(actions.uniform(-1, 1), actions.uniform(-0.05, 0.05));
+  auto continue_from = [&](Sim& s) {
+    std::vector<double> trace;
+    for (const auto& [a0, a1] : acts) {
+      const StepOut r = s.step(a0, a1);
+      s.observe(o);
+      trace.insert(trace.end(), o, o + kObsDim);
+      trace.push_back(r.reward);
+    }
+    return trace;
+  };
+  const auto original = continue_from(sim);
+  sim.metrics(m1);
+  Sim fresh(c);
+  fresh.reset(12345);  // something else entirely, then overwritten
+  fresh.restore(blob.data(), blob.size());
+  EXPECT_EQ(fresh.save(), blob);  // byte-identical re-save
+  const auto replay = continue_from(fresh);
+  fresh.metrics(m2);
+  EXPECT_EQ(original, replay);
+  for (uint32_t i = 0; i < kMetricCount; ++i) EXPECT_EQ(m1[i], m2[i]) << metric_name(i);
+  EXPECT_EQ(sim.save(), fresh.save());
+}
+
+TEST(Episode, BadStateBlobsAreRejected) {
+  Config c;
+  Sim sim(c);
+  sim.reset(3);
+  std::vector<uint8_t> blob = sim.save();
+  const std::vector<uint8_t> before = sim.save();
+  EXPECT_THROW(sim.restore(blob.data(), blob.size() - 1), std::runtime_error);
+  EXPECT_THROW(sim.restore(blob.data(), 3), std::runtime_error);
+  EXPECT_THROW(sim.restore(nullptr, 0), std::runtime_error);
+  std::vector<uint8_t> bad = blob;
+  bad[0] ^= 0xff;
+  EXPECT_THROW(sim.restore(bad.data(), bad.size()), std::runtime_error);
+  Rng rng(2);
+  std::vector<uint8_t> noise(blob.size());
+  for (auto& b : noise) b = static_cast<uint8_t>(rng.next());
+  EXPECT_THROW(sim.restore(noise.data(), noise.size()), std::runtime_error);
+  Config other = c;
+  other.lanes_count = 3;
+  Sim sim3(other);
+  EXPECT_THROW(sim3.restore(blob.data(), blob.size()), std::runtime_error);  // foreign config
+  EXPECT_EQ(sim.save(), before);  // failed restores leave the state alone
+}
+
+TEST(Episode, ScriptedLaneKeeperSurvivesDefaultHighway) {
+  Config c;
+  Sim sim(c);
+  int survived = 0;
+  double speed = 0;
+  const int n = 100;
+  for (int s = 0; s < n; ++s) {
+    const Outcome o = drive(sim, 1000 + s, [&](const double* ob, double* a) { drivers::lane_keeper(ob, 4, a); });
+    survived += !o.crashed;
+    speed += o.speed;
+    if (!o.crashed) {
+      EXPECT_TRUE(o.success);
+      EXPECT_EQ(o.steps, 100u);
+    }
+  }
+  EXPECT_GE(survived, 95) << "of " << n;
+  EXPECT_GT(speed / n, 18.0);
+}
+
+TEST(Episode, DefaultIsAMeaningfulDrive) {
+  // Holding 25 m/s straight (zero action) for 100 steps must crash often: the traffic matters.
+  Config c;
+  Sim sim(c);
+  int crashed = 0;
+  for (int s = 0; s < 60; ++s) crashed += drive(sim, 500 + s, [](const double*, double* a) { a[0] = a[1] = 0; }).crashed;
+  EXPECT_GE(crashed, 15) << "of 60";
+}
+
+TEST(Episode, ConstantBrakingCrawls) {
+  Config c;
+  Sim sim(c);
+  for (int s = 0; s < 10; ++s) {
+    const Outcome o = drive(sim, 77 + s, [](const double*, double* a) { a[0] = -1, a[1] = 0; });
+    EXPECT_FALSE(o.crashed);
+    EXPECT_EQ(o.steps, 100u);
+    EXPECT_LT(o.speed, 5.0);  // the paper's flat SAC / PPO crawl at 10-12 m/s
+    EXPECT_TRUE(o.success);
+  }
+}
+
+TEST(Episode, LeavingTheRoadEndsTheEpisode) {
+  Config c;
+  Sim sim(c);
+  const Outcome o = drive(sim, 3, [](const double*, double* a) { a[0] = 0, a[1] = 0.5; });
+  EXPECT_TRUE(o.crashed);
+  EXPECT_LT(o.steps, 20u);
+  c.offroad_terminal = false;
+  Sim free_sim(c);
+  free_sim.reset(3);
+  StepOut last;
+  for (int t = 0; t < 10; ++t) last = free_sim.step(0, t < 2 ? 0.5 : 0);
+  EXPECT_FALSE(free_sim.ego_on_road());
+  EXPECT_EQ(last.reward, 0.0);  // no reward off the road
+}
+
+TEST(Episode, RewardIsHighwayEnvsOnForwardSpeed) {
+  Config c;
+  c.vehicles_count = 0;
+  c.initial_lane_id = 3;
+  Sim sim(c);
+  sim.reset(1);
+  StepOut r = sim.step(0, 0);  // 25 m/s straight in the rightmost lane
+  const double raw = 0.1 * 1.0 + 0.4 * 0.5;
+  EXPECT_NEAR(r.reward, (raw + 1) / 1.5, 1e-9);
+  // Turned sideways the raw speed stays, the forward speed (and the reward) drops.
+  sim.vehicles()[0].heading = 1.2;
+  r = sim.step(0, 0);
+  EXPECT_LT(r.reward, (0.1 + 1) / 1.5 + 1e-9);
+}
+
+TEST(Overtake, ScriptedOvertakeSucceeds) {
+  Config c;
+  c.scenario = Scenario::Overtake;
+  c.vehicles_count = 1;
+  Sim sim(c);
+  int successes = 0;
+  for (int s = 0; s < 10; ++s) {
+    sim.reset(s);
+    const int32_t home = static_cast<int32_t>(sim.start_lane());
+    double o[kObsDim];
+    sim.observe(o);
+    // Merge left when the slow car is within 30 m, accelerate past it, come back 10 m ahead.
+    int phase = 0;
+    bool terminated = false;
+    for (uint32_t t = 0; t < c.max_episode_steps() && !terminated; ++t) {
+      const Vehicle& car = sim.vehicles()[sim.overtake_car()];
+      const double dx = car.x - sim.ego().x;
+      if (phase == 0 && dx < 30) phase = 1;
+      if (phase == 1 && dx < -12) phase = 2;
+      const int lane = phase == 1 ? home - 1 : home;
+      const double a = phase == 1 ? drivers::clamp1((30 - o[3]) / 5) : drivers::clamp1((27 - o[3]) / 5);
+      const StepOut r = sim.step(a, drivers::steer_to(o, lane * c.lane_width));
+      sim.observe(o);
+      terminated = r.terminated;
+    }
+    double m[kMetricCount];
+    sim.metrics(m);
+    EXPECT_EQ(m[0], 0.0) << "seed " << s;
+    successes += m[5] > 0.5;
+    EXPECT_TRUE(terminated) << "success ends the episode";
+  }
+  EXPECT_EQ(successes, 10);
+  // Staying behind the slow car never succeeds.
+  const Outcome o = drive(sim, 3, [&](const double* ob, double* a) { drivers::lane_keeper(ob, 4, a); });
+  EXPECT_FALSE(o.success);
+  EXPECT_FALSE(o.crashed);
+}
+
+TEST(Skills, ScriptedControllersReachEachDoneTest) {
+  Config c;
+  Sim sim(c);
+  for (uint32_t skill = 0; skill < kSkillCount; ++skill) {
+    int reached = 0;
+    for (uint64_t seed = 0; seed < 10; ++seed) {
+      sim.skill_reset(skill, seed);
+      double o[kObsDim];
+      sim.observe(o);
+      const double start_lane = std::round(o[obs::kL0]);
+      double target_y = start_lane * c.lane_width;
+      if (skill == kMergeLeft) target_y -= c.lane_width;
+      if (skill == kMergeRight) target_y += c.lane_width;
+      const double v_start = o[3];
+      bool done = false;
+      double reward_sum = 0;
+      for (int t = 0; t < 60 && !done; ++t) {
+        double goal = v_start;
+        if (skill == kAccelerate) goal = 30;
+        if (skill == kDecelerate) {
+          goal = 20;
+          if (o[obs::kAhead] > 0.5 && o[obs::kAhead + 1] * kXUnit <= 60) goal = std::min(goal, o[obs::kAhead + 3] - 2);
+        }
+        const StepOut r = sim.step(drivers::clamp1((goal - o[3]) / 5), drivers::steer_to(o, target_y));
+        sim.observe(o);
+        double rew;
+        sim.skill_status(skill, &rew, &done);
+        EXPECT_TRUE(std::isfinite(rew));
+        reward_sum += rew;
+        if (r.terminated) break;
+      }
+      reached += done;
+    }
+    EXPECT_GE(reached, 9) << skill_name(skill);
+  }
+}
+
+TEST(Skills, StartStatesAndRewardShape) {
+  Config c;
+  Sim sim(c);
+  for (uint64_t seed = 0; seed < 20; ++seed) {
+    sim.skill_reset(kMergeLeft, seed);
+    EXPECT_GE(sim.ego().lane, 1);
+    sim.skill_reset(kMergeRight, seed);
+    EXPECT_LE(sim.ego().lane, c.lanes_count - 2);
+  }
+  // Merge reward grows as the ego gets closer to the target lane.
+  sim.skill_reset(kMergeRight, 4);
+  double r0, r1;
+  bool d;
+  sim.skill_status(kMergeRight, &r0, &d);
+  EXPECT_FALSE(d);
+  sim.vehicles()[0].y += 2.0;
+  sim.refresh();
+  sim.skill_status(kMergeRight, &r1, &d);
+  EXPECT_GT(r1, r0);
+  // Same seed, same start.
+  sim.skill_reset(kAccelerate, 9);
+  const auto a = sim.save();
+  sim.skill_reset(kAccelerate, 9);
+  EXPECT_EQ(sim.save(), a);
+  EXPECT_THROW(sim.skill_reset(4, 0), std::out_of_range);
+  Config one = c;
+  one.lanes_count = 1;
+  Sim single(one);
+  EXPECT_THROW(single.skill_reset(kMergeLeft, 0), std::invalid_argument);
+}
+
+TEST(Config, InvalidValuesNameTheKey) {
+  auto key_of = [](auto mutate) {
+    Config c;
+    mutate(c);
+    try {
+      c.validate();
+    } catch (const ConfigError& e) {
+      return e.key;
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(key_of([](Config& c) { c.lanes_count = -2; }), "lanes_count");
+  EXPECT_EQ(key_of([](Config& c) { c.simulation_frequency = 0; }), "simulation_frequency");
+  EXPECT_EQ(key_of([](Config& c) { c.policy_frequency = 30; }), "policy_frequency");
+  EXPECT_EQ(key_of([](Config& c) { c.vehicles_density = -1; }), "vehicles_density");
+  EXPECT_EQ(key_of([](Config& c) { c.duration = std::nan(""); }), "duration");
+  EXPECT_EQ(key_of([](Config& c) { c.initial_lane_id = 4; }), "initial_lane_id");
+  EXPECT_EQ(key_of([](Config& c) { c.reward_speed_range[0] = 40; }), "reward_speed_range");
+  EXPECT_EQ(key_of([](Config& c) { c.steering_range[1] = 2; }), "steering_range");
+  EXPECT_EQ(key_of([](Config&) {}), "(accepted)");
+}
+
+TEST(Performance, StepsDoNotAllocateAfterWarmUp) {
+  Config c;
+  Sim sim(c);
+  sim.reset(21);
+  double o[kObsDim];
+  for (int t = 0; t < 5; ++t) sim.step(0, 0);  // warm-up
+  const uint64_t before = g_allocs.load();
+  for (int t = 0; t < 50; ++t) {
+    sim.observe(o);
+    sim.step(drivers::idm_action(o, 25), 0);
+  }
+  EXPECT_EQ(g_allocs.load() - before, 0u);
+}

@@ -1,0 +1,226 @@
+// env.highway through the C ABI, loaded with dlopen as the core loads it.
+#include <dlfcn.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hilorl/plugin.h"
+
+namespace {
+
+struct Plugin {
+  void* handle = nullptr;
+  const hlr_component* env = nullptr;
+  Plugin() {
+    handle = dlopen(HIGHWAY_PLUGIN_PATH, RTLD_NOW | RTLD_LOCAL);
+    if (!handle) return;
+    const auto* p = static_cast<const hlr_plugin*>(dlsym(handle, HLR_PLUGIN_ENTRY_SYMBOL));
+    if (!p) return;
+    for (uint32_t i = 0; i < p->component_count; ++i)
+      if (std::strcmp(p->components[i].id, "env.highway") == 0) env = &p->components[i];
+  }
+  ~Plugin() {
+    if (handle) dlclose(handle);
+  }
+};
+
+Plugin& plugin() {
+  static Plugin p;
+  return p;
+}
+
+struct Env {
+  void* self = nullptr;
+  const hlr_env_api* api = nullptr;
+  hlr_status status = HLR_OK;
+  std::string error;
+  explicit Env(const char* config) {
+    const hlr_component* c = plugin().env;
+    api = static_cast<const hlr_env_api*>(c->api);
+    char err[512] = {0};
+    status = c->create(config, nullptr, &self, err, sizeof err);
+    error = err;
+  }
+  ~Env() {
+    if (self) api->destroy(self);
+  }
+  hlr_env_spec spec() const {
+    hlr_env_spec s{};
+    s.struct_size = sizeof s;
+    EXPECT_EQ(api->get_spec(self, &s), HLR_OK);
+    return s;
+  }
+};
+
+}  // namespace
+
+TEST(Plugin, LoadsAndDescribesItself) {
+  ASSERT_NE(plugin().handle, nullptr) << dlerror();
+  ASSERT_NE(plugin().env, nullptr);
+  EXPECT_EQ(plugin().env->kind, HLR_KIND_ENV);
+  const auto defaults = nlohmann::json::parse(plugin().env->default_config_json);
+  EXPECT_EQ(defaults.at("scenario"), "highway");
+  EXPECT_EQ(defaults.at("lanes_count"), 4);
+  EXPECT_EQ(defaults.at("policy_frequency"), 5);
+
+  Env env("{}");
+  ASSERT_EQ(env.status, HLR_OK) << env.error;
+  const hlr_env_spec s = env.spec();
+  EXPECT_EQ(s.observation.dim, 31u);
+  EXPECT_STREQ(s.observation.names[0], "ego_present");
+  EXPECT_STREQ(s.observation.names[6], "ahead_x");
+  EXPECT_STREQ(s.observation.names[25], "l0");
+  EXPECT_STREQ(s.observation.names[26], "l1");
+  EXPECT_EQ(s.action.dim, 2u);
+  EXPECT_EQ(s.max_episode_steps, 100u);
+  EXPECT_EQ(s.flags, HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER);
+  const char* metrics[] = {"crashed", "speed", "forward_speed", "lane", "target_lane", "success", "distance"};
+  ASSERT_EQ(s.metric_count, 7u);
+  for (uint32_t i = 0; i < 7; ++i) EXPECT_STREQ(s.metric_names[i], metrics[i]);
+  EXPECT_EQ(s.success_metric, 5u);
+  const char* skills[] = {"accelerate", "decelerate", "merge_left", "merge_right"};
+  ASSERT_EQ(s.skill_count, 4u);
+  for (uint32_t i = 0; i < 4; ++i) EXPECT_STREQ(s.skills[i].name, skills[i]);
+}
+
+TEST(Plugin, DefaultPredicatesAreTable8) {
+  Env env("{}");
+  ASSERT_EQ(env.status, HLR_OK) << env.error;
+  const hlr_env_spec s = env.spec();
+  ASSERT_NE(s.default_predicates_json, nullptr);
+  const auto j = nlohmann::json::parse(s.default_predicates_json);
+  const auto& p = j.at("predicates");
+  // 5 flags (ego, ahead, behind, left, right) + 16 interval groups + l0 - l1 + 2 road edges.
+  ASSERT_EQ(p.size(), 24u);
+  uint32_t count = 0;
+  for (const auto& q : p) count += q.contains("flag") ? 1 : static_cast<uint32_t>(q.at("edges").size() - 1);
+  EXPECT_EQ(count, 90u);  // the paper's P_{0,0} .. P_{0,87} plus P_{0,88}, P_{0,89}
+  EXPECT_EQ(p[1].at("flag"), 5);
+  EXPECT_EQ(p[5].at("name"), "dx_ahead");
+  EXPECT_EQ(p[5].at("features"), nlohmann::json::parse("[1, 6]"));
+  EXPECT_EQ(p[5].at("edges"), nlohmann::json::parse(R"([0, 1, 2.5, 5, 10, "inf"])"));
+  EXPECT_EQ(p[13].at("name"), "dvx_ahead");
+  EXPECT_EQ(p[13].at("edges"), nlohmann::json::parse(R"([0, 0.5, 1, 3, 6, "inf"])"));
+  EXPECT_EQ(p[21].at("features"), nlohmann::json::parse("[25, 26]"));
+  EXPECT_EQ(p[21].at("edges"), nlohmann::json::parse(R"(["-inf", -0.1, 0.1, "inf"])"));
+  for (const auto& q : p) {
+    if (!q.contains("features")) continue;
+    for (const auto& f : q.at("features")) EXPECT_LT(f.get<uint32_t>(), s.observation.dim);
+  }
+}
+
+TEST(Plugin, BadConfigsNameTheKey) {
+  struct Case {
+    const char* config;
+    const char* needle;
+  } cases[] = {{R"({"lanes_count": -1})", "lanes_count"},
+               {R"({"simulation_frequency": 0})", "simulation_frequency"},
+               {R"({"lane_count": 3})", "did you mean 'lanes_count'"},
+               {R"({"scenario": "city"})", "scenario"},
+               {R"({"vehicles_count": "many"})", "vehicles_count"},
+               {R"({"reward_speed_range": [30]})", "reward_speed_range"},
+               {R"({"offroad_terminal": 1})", "offroad_terminal"},
+               {"{not json", "JSON"}};
+  for (const auto& c : cases) {
+    Env env(c.config);
+    EXPECT_EQ(env.status, HLR_ERR_INVALID_ARGUMENT) << c.config;
+    EXPECT_NE(env.error.find(c.needle), std::string::npos) << c.config << " -> " << env.error;
+  }
+  Env ok(R"({"scenario": "overtake", "observation": "kinematics", "initial_lane_id": 1, "collision_culling": "fcl_broadphase"})");
+  EXPECT_EQ(ok.status, HLR_OK) << ok.error;
+}
+
+TEST(Plugin, StepsClipsRejectsNaNAndTruncates) {
+  Env a("{}"), b("{}");
+  ASSERT_EQ(a.status, HLR_OK);
+  std::vector<double> oa(31), ob(31);
+  ASSERT_EQ(a.api->reset(a.self, 4, oa.data()), HLR_OK);
+  ASSERT_EQ(b.api->reset(b.self, 4, ob.data()), HLR_OK);
+  EXPECT_EQ(oa, ob);
+  hlr_step_result ra{sizeof(hlr_step_result), 0, 0, 0}, rb = ra;
+  const double big[2] = {7.0, 0.0}, one[2] = {1.0, 0.0};
+  ASSERT_EQ(a.api->step(a.self, big, oa.data(), &ra), HLR_OK);
+  ASSERT_EQ(b.api->step(b.self, one, ob.data(), &rb), HLR_OK);
+  EXPECT_EQ(oa, ob);  // clipped to the bounds
+  EXPECT_EQ(ra.reward, rb.reward);
+  const double nan[2] = {std::numeric_limits<double>::quiet_NaN(), 0};
+  std::vector<uint8_t> before(1 << 16), after(1 << 16);
+  uint64_t n1 = 0, n2 = 0;
+  ASSERT_EQ(a.api->save_state(a.self, before.data(), before.size(), &n1), HLR_OK);
+  EXPECT_EQ(a.api->step(a.self, nan, oa.data(), &ra), HLR_ERR_NUMERIC);
+  EXPECT_NE(std::string(a.api->last_error(a.self)).find("acceleration"), std::string::npos);
+  ASSERT_EQ(a.api->save_state(a.self, after.data(), after.size(), &n2), HLR_OK);
+  before.resize(n1), after.resize(n2);
+  EXPECT_EQ(before, after);  // the state is untouched
+  // Braking keeps the episode alive until the time limit truncates it at step 100.
+  const double brake[2] = {-1, 0};
+  uint32_t steps = 1;
+  hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0};
+  while (!r.terminated && !r.truncated) {
+    ASSERT_EQ(a.api->step(a.self, brake, oa.data(), &r), HLR_OK);
+    ++steps;
+  }
+  EXPECT_EQ(steps, 100u);
+  EXPECT_EQ(r.truncated, 1u);
+  EXPECT_EQ(a.api->step(a.self, brake, oa.data(), &r), HLR_ERR_STATE);
+  std::vector<double> m(7);
+  ASSERT_EQ(a.api->metrics(a.self, m.data()), HLR_OK);
+  EXPECT_EQ(m[0], 0.0);
+  EXPECT_EQ(m[5], 1.0);  // survived the episode: success on the highway
+}
+
+TEST(Plugin, SaveRestoreAndRenderThroughTheAbi) {
+  Env a("{}"), b("{}");
+  std::vector<double> oa(31), ob(31);
+  ASSERT_EQ(a.api->reset(a.self, 9, oa.data()), HLR_OK);
+  const double act[2] = {0.2, 0.01};
+  hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0};
+  for (int t = 0; t < 5; ++t) ASSERT_EQ(a.api->step(a.self, act, oa.data(), &r), HLR_OK);
+  uint64_t size = 0;
+  EXPECT_EQ(a.api->save_state(a.self, nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
+  std::vector<uint8_t> blob(size);
+  ASSERT_EQ(a.api->save_state(a.self, blob.data(), blob.size(), &size), HLR_OK);
+  ASSERT_EQ(b.api->restore_state(b.self, blob.data(), blob.size()), HLR_OK);
+  hlr_step_result rb = r;
+  ASSERT_EQ(a.api->step(a.self, act, oa.data(), &r), HLR_OK);
+  ASSERT_EQ(b.api->step(b.self, act, ob.data(), &rb), HLR_OK);
+  EXPECT_EQ(oa, ob);
+  EXPECT_EQ(r.reward, rb.reward);
+  std::vector<uint8_t> junk(blob.size(), 0xab);
+  EXPECT_EQ(b.api->restore_state(b.self, junk.data(), junk.size()), HLR_ERR_CORRUPT);
+
+  uint64_t n = 0;
+  EXPECT_EQ(a.api->render_svg(a.self, nullptr, 0, &n), HLR_ERR_BUFFER_TOO_SMALL);
+  std::string svg(n, '\0');
+  ASSERT_EQ(a.api->render_svg(a.self, svg.data(), svg.size(), &n), HLR_OK);
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  EXPECT_NE(svg.find("</svg>"), std::string::npos);
+  EXPECT_NE(svg.find("ego 0"), std::string::npos);
+  EXPECT_NE(svg.find("car "), std::string::npos);
+}
+
+TEST(Plugin, SkillsThroughTheAbi) {
+  Env env("{}");
+  std::vector<double> o(31);
+  for (uint32_t k = 0; k < 4; ++k) {
+    ASSERT_EQ(env.api->skill_reset(env.self, k, 3, o.data()), HLR_OK) << env.api->last_error(env.self);
+    const double act[2] = {0, 0};
+    hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0};
+    ASSERT_EQ(env.api->step(env.self, act, o.data(), &r), HLR_OK);
+    double reward = 0;
+    uint32_t done = 7;
+    ASSERT_EQ(env.api->skill_status(env.self, k, &reward, &done), HLR_OK);
+    EXPECT_TRUE(std::isfinite(reward));
+    EXPECT_LE(done, 1u);
+  }
+  EXPECT_EQ(env.api->skill_reset(env.self, 4, 3, o.data()), HLR_ERR_INVALID_ARGUMENT);
+  Env one(R"({"lanes_count": 1})");
+  ASSERT_EQ(one.status, HLR_OK) << one.error;
+  EXPECT_EQ(one.spec().skill_count, 2u);  // no lane to merge into
+}
