@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace hilorl::dlm {
@@ -99,16 +100,47 @@ inline void soft_atom(const double* __restrict e, const float* __restrict f, con
   *atom = A / S;
 }
 
-inline void row_exp(const double* theta, uint32_t P, double tau, double* e) {
-  double m = theta[0];
-  for (uint32_t p = 1; p < P; ++p) m = std::max(m, theta[p]);
-  for (uint32_t p = 0; p < P; ++p) e[p] = std::exp((theta[p] - m) / tau);
+// exp for x <= 0 in double (x below -700 is taken as -700: e^-700 ~ 1e-304 is as good as 0
+// next to the row maximum's 1). Branch-free so the row loops vectorise; ~1 ulp.
+inline double exp_nonpos(double x) {
+  x = x < -700.0 ? -700.0 : x;
+  const double n = (x * 1.4426950408889634 + 6755399441055744.0) - 6755399441055744.0;  // round
+  const double r = x - n * 0.6931471803691238 - n * 1.9082149292705877e-10;
+  double p = 1.0 / 479001600;
+  p = p * r + 1.0 / 39916800;
+  p = p * r + 1.0 / 3628800;
+  p = p * r + 1.0 / 362880;
+  p = p * r + 1.0 / 40320;
+  p = p * r + 1.0 / 5040;
+  p = p * r + 1.0 / 720;
+  p = p * r + 1.0 / 120;
+  p = p * r + 1.0 / 24;
+  p = p * r + 1.0 / 6;
+  p = p * r + 0.5;
+  p = p * r + 1.0;
+  p = p * r + 1.0;
+  return p * std::bit_cast<double>(static_cast<uint64_t>(static_cast<int64_t>(n) + 1023) << 52);
 }
 
-inline uint32_t row_argmax(const double* theta, uint32_t P) {
-  uint32_t best = 0;
-  for (uint32_t p = 1; p < P; ++p)
-    if (theta[p] > theta[best]) best = p;
+inline double row_max(const double* __restrict t, uint32_t P) {
+  double m = t[0];
+#pragma omp simd reduction(max : m)
+  for (uint32_t p = 1; p < P; ++p) m = t[p] > m ? t[p] : m;
+  return m;
+}
+
+inline void row_exp(const double* __restrict theta, uint32_t P, double tau, double* __restrict e) {
+  const double m = row_max(theta, P), inv = 1.0 / tau;
+#pragma omp simd
+  for (uint32_t p = 0; p < P; ++p) e[p] = exp_nonpos((theta[p] - m) * inv);
+}
+
+// The first index of the row maximum (the hard choice); two vectorised passes.
+inline uint32_t row_argmax(const double* __restrict theta, uint32_t P) {
+  const double m = row_max(theta, P);
+  uint32_t best = P;
+#pragma omp simd reduction(min : best)
+  for (uint32_t p = 0; p < P; ++p) best = (theta[p] == m && p < best) ? p : best;
   return best;
 }
 
@@ -156,6 +188,7 @@ void Model::reshape(const Shape& s) {
   train_batch_ = 0;
   capacity_ = 0;
   act_.clear(), atoms_.clear(), norm_.clear();
+  hard_theta_.clear(), soft_theta_.clear();
 }
 
 void Model::init(uint64_t seed) {
@@ -351,9 +384,20 @@ void Model::hard_choices(uint32_t l, uint32_t* out) const {
   for (uint32_t r = 0; r < 2 * shape_.width; ++r) out[r] = row_argmax(th + static_cast<size_t>(r) * P, P);
 }
 
+// The core may write the parameters between any two calls, so derived tables (hard choices,
+// soft weights) are reused only while theta is bitwise equal to the copy they were built from:
+// a memcmp is ~10x cheaper than an argmax or exp pass over theta.
+bool Model::theta_unchanged(std::vector<double>& snapshot) const {
+  if (snapshot.size() == head_off_ && std::memcmp(snapshot.data(), params_.data(), head_off_ * sizeof(double)) == 0)
+    return true;
+  snapshot.assign(params_.begin(), params_.begin() + static_cast<std::ptrdiff_t>(head_off_));
+  return false;
+}
+
 void Model::forward_hard(uint32_t batch, const double* x, double* logits) {
   const uint32_t K = shape_.width, D = shape_.depth, n = shape_.options;
-  for (uint32_t l = 0; l < D; ++l) hard_choices(l, choice_.data() + atom_off_[l]);
+  if (!theta_unchanged(hard_theta_))
+    for (uint32_t l = 0; l < D; ++l) hard_choices(l, choice_.data() + atom_off_[l]);
   const double* W = params_.data() + head_off_;
   const double* bias = W + static_cast<size_t>(n) * head_in_;
   double* cur = gin_.data();  // scratch, sized max(P, H) + 1
@@ -384,14 +428,19 @@ void Model::forward_hard(uint32_t batch, const double* x, double* logits) {
 void Model::forward_soft(uint32_t batch, const double* x, double temperature, double* logits) {
   if (!(temperature > 0)) throw std::invalid_argument("DLM: temperature must be > 0");
   const uint32_t K = shape_.width, D = shape_.depth, n = shape_.options;
-  for (uint32_t l = 0; l < D; ++l) {
+  const bool same = theta_unchanged(soft_theta_) && soft_tau_ == temperature;
+  soft_tau_ = temperature;
+  for (uint32_t l = 0; l < D && !same; ++l) {
     const uint32_t P = cin_[l] + 1;
     for (uint32_t r = 0; r < 2 * K; ++r) {
       double* w = soft_.data() + theta_off_[l] + static_cast<size_t>(r) * P;
       row_exp(params_.data() + theta_off_[l] + static_cast<size_t>(r) * P, P, temperature, w);
       double s = 0;
+#pragma omp simd reduction(+ : s)
       for (uint32_t p = 0; p < P; ++p) s += w[p];
-      for (uint32_t p = 0; p < P; ++p) w[p] /= s;
+      const double inv = 1.0 / s;
+#pragma omp simd
+      for (uint32_t p = 0; p < P; ++p) w[p] *= inv;
     }
   }
   const double* W = params_.data() + head_off_;

@@ -103,6 +103,10 @@ class Model {
   std::vector<float> f_;
   std::vector<double> neg_, g_, gin_, soft_;
   std::vector<uint32_t> choice_;
+  // Theta as of the last hard choices / soft weights (see theta_unchanged).
+  std::vector<double> hard_theta_, soft_theta_;
+  double soft_tau_ = 0;
+  bool theta_unchanged(std::vector<double>& snapshot) const;
 };
 
 }  // namespace hilorl::dlm

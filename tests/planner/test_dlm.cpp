@@ -146,6 +146,31 @@ TEST(DlmModel, NoiseChangesWithSeedAndIsReproducible) {
   EXPECT_NE(a[0], a[3]);
 }
 
+// Evaluation reuses its argmax / softmax tables only while theta is unchanged: a parameter
+// write between calls (an optimiser step) must show in the next forward.
+TEST(DlmModel, EvaluationTablesFollowParameterWrites) {
+  Model m, fresh;
+  m.reshape({6, 3, 2, 8, false});
+  fresh.reshape({6, 3, 2, 8, false});
+  m.init(3);
+  Rng r{4};
+  std::vector<double> x(10 * 6), a(30), b(30);
+  for (auto& v : x) v = r.uniform();
+  m.forward_hard(10, x.data(), a.data());
+  m.forward_soft(10, x.data(), 0.9, a.data());
+  for (size_t i = 0; i < m.head_offset(); ++i) m.params()[i] = r.normal();  // new argmaxes
+  std::copy(m.params(), m.params() + m.param_count(), fresh.params());
+  m.forward_hard(10, x.data(), a.data());
+  fresh.forward_hard(10, x.data(), b.data());
+  EXPECT_EQ(a, b);
+  m.forward_soft(10, x.data(), 0.9, a.data());
+  fresh.forward_soft(10, x.data(), 0.9, b.data());
+  EXPECT_EQ(a, b);
+  m.forward_soft(10, x.data(), 0.5, a.data());  // a temperature change too
+  fresh.forward_soft(10, x.data(), 0.5, b.data());
+  EXPECT_EQ(a, b);
+}
+
 // One-hot-like theta: each quarter reads x0 and x1 -> the four operators' truth tables.
 TEST(DlmModel, HardCircuitIsTheBooleanOperators) {
   Model m;
