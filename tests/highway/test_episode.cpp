@@ -198,6 +198,7 @@ TEST(Episode, RewardIsHighwayEnvsOnForwardSpeed) {
   EXPECT_NEAR(r.reward, (raw + 1) / 1.5, 1e-9);
   // Turned sideways the raw speed stays, the forward speed (and the reward) drops.
   sim.vehicles()[0].heading = 1.2;
+  sim.refresh();
   r = sim.step(0, 0);
   EXPECT_LT(r.reward, (0.1 + 1) / 1.5 + 1e-9);
 }

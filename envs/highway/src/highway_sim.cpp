@@ -21,7 +21,10 @@ double not_zero(double x) {
   return x >= 0 ? eps : -eps;
 }
 
-double wrap_to_pi(double x) { return x - 2 * kPi * std::floor((x + kPi) / (2 * kPi)); }
+double wrap_to_pi(double x) {
+  if (x >= -kPi && x < kPi) return x;  // the usual case, and the same value as below
+  return x - 2 * kPi * std::floor((x + kPi) / (2 * kPi));
+}
 
 double clampd(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 
@@ -256,6 +259,8 @@ void Sim::refresh() {
   for (auto& c : v_) {
     c.lane = closest_lane(c.y);
     c.lane_mask = lane_mask(c.y);
+    c.cos_h = std::cos(c.heading);
+    c.sin_h = std::sin(c.heading);
   }
   order_.resize(n);
   rank_.resize(n);
@@ -315,9 +320,9 @@ std::pair<int32_t, int32_t> Sim::neighbours(int32_t i, int32_t lane) const {
 double Sim::desired_gap(int32_t ego, int32_t front) const {
   const Vehicle& e = v_[ego];
   const Vehicle& f = v_[front];
-  const double ce = std::cos(e.heading), se = std::sin(e.heading);
+  const double ce = e.cos_h, se = e.sin_h;
   // Speed difference projected on the follower's direction.
-  const double dv = (e.speed * ce - f.speed * std::cos(f.heading)) * ce + (e.speed * se - f.speed * std::sin(f.heading)) * se;
+  const double dv = (e.speed * ce - f.speed * f.cos_h) * ce + (e.speed * se - f.speed * f.sin_h) * se;
   const double ab = -k::kComfortAccMax * k::kComfortAccMin;
   return k::kDistanceWanted + e.speed * k::kTimeWanted + e.speed * dv / (2 * std::sqrt(ab));
 }
@@ -427,7 +432,7 @@ void Sim::move(Vehicle& c, double dt) const {
   // Kinematic bicycle, explicit Euler: beta = atan(tan(delta) / 2).
   const double tb = 0.5 * st;
   const double cb = 1.0 / std::sqrt(1.0 + tb * tb), sb = tb * cb;
-  const double ch = std::cos(c.heading), sh = std::sin(c.heading);
+  const double ch = c.cos_h, sh = c.sin_h;
   c.x += c.speed * (ch * cb - sh * sb) * dt;
   c.y += c.speed * (sh * cb + ch * sb) * dt;
   if (c.has_impact) {
@@ -438,6 +443,8 @@ void Sim::move(Vehicle& c, double dt) const {
     c.crashed = 1;
   }
   c.heading += c.speed * sb / (k::kLength / 2) * dt;
+  c.cos_h = std::cos(c.heading);
+  c.sin_h = std::sin(c.heading);
   c.speed += acc * dt;
   if (c.is_ego)
     c.speed = clampd(c.speed, cfg_.ego_speed_range[0], cfg_.ego_speed_range[1]);
@@ -454,9 +461,8 @@ void Sim::collide() {
     const bool swap = v_[pj].x < v_[pi].x || (v_[pj].x == v_[pi].x && v_[pj].y < v_[pi].y);
     Vehicle& a = v_[swap ? pj : pi];
     Vehicle& b = v_[swap ? pi : pj];
-    const SatResult r = sat_test(rect_of(a), rect_of(b), a.speed * std::cos(a.heading) * dt_,
-                                 a.speed * std::sin(a.heading) * dt_, b.speed * std::cos(b.heading) * dt_,
-                                 b.speed * std::sin(b.heading) * dt_);
+    const SatResult r = sat_test(rect_of(a), rect_of(b), a.speed * a.cos_h * dt_, a.speed * a.sin_h * dt_,
+                                 b.speed * b.cos_h * dt_, b.speed * b.sin_h * dt_);
     if (!r.will_intersect) continue;  // "intersecting now" implies "will intersect"
     if (profiling_) ++prof_.swept_hits, ++prof_.fcl_calls;
     // Push apart by half the minimum translation each (summed, so pair order cannot matter);

@@ -119,7 +119,7 @@ class Sim {
   std::vector<Vehicle>& vehicles() { return v_; }
   const std::vector<Vehicle>& vehicles() const { return v_; }
   const Vehicle& ego() const { return v_[0]; }
-  void refresh();  // recompute lanes, neighbour masks and the x order after editing vehicles()
+  void refresh();  // recompute lanes, masks, heading cos / sin and the x order after editing vehicles()
   void frame();    // one simulation frame: every car decides, every car moves, collisions
   void set_ego_action(double acc, double steering_angle);
   int32_t closest_lane(double y) const;

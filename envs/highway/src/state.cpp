@@ -1,5 +1,6 @@
 // Save / restore of the full simulation state, byte-exact: every field written one by one (no
 // struct padding in the blob), tagged with a fingerprint of the configuration.
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -107,6 +108,7 @@ void Sim::restore(const uint8_t* data, size_t size) {
     c.lane = in.get<int32_t>(), c.target_lane = in.get<int32_t>(), c.lane_mask = in.get<uint32_t>();
     c.crashed = in.get<uint8_t>(), c.has_impact = in.get<uint8_t>(), c.is_ego = in.get<uint8_t>();
     c.enable_lane_change = in.get<uint8_t>(), c.check_collisions = in.get<uint8_t>();
+    c.cos_h = std::cos(c.heading), c.sin_h = std::sin(c.heading);
     if (c.lane < 0 || c.lane >= cfg_.lanes_count || c.target_lane < 0 || c.target_lane >= cfg_.lanes_count)
       throw std::runtime_error("highway state: lane index out of range");
   }

@@ -41,6 +41,7 @@ struct Vehicle {
   double delta = 4.0;      // IDM exponent, drawn per car
   double timer = 0;        // MOBIL decision timer
   double impact_x = 0, impact_y = 0;  // pending push-apart from a "will intersect" test
+  double cos_h = 1, sin_h = 0;        // cos / sin of heading (derived; Sim::refresh() recomputes)
   int32_t lane = 0;        // closest lane index
   int32_t target_lane = 0; // lane the controller steers to
   uint32_t lane_mask = 0;  // lanes this car counts as a neighbour in
