@@ -27,6 +27,7 @@ class BulletPhysics final : public Physics {
     world_ = std::make_unique<btDiscreteDynamicsWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(),
                                                         config_.get());
     world_->setGravity(btVector3(0, 0, btScalar(p.gravity)));
+    world_->setForceUpdateAllAabbs(false);  // the table never moves
     btContactSolverInfo& info = world_->getSolverInfo();
     info.m_numIterations = static_cast<int>(p.solver_iterations);
     info.m_erp = btScalar(p.contact_erp);
@@ -47,6 +48,7 @@ class BulletPhysics final : public Physics {
     ci.m_restitution = 0;
     auto body = std::make_unique<btRigidBody>(ci);
     body->setActivationState(DISABLE_DEACTIVATION);
+    body->setFlags(0);  // no gyroscopic term: slow boxes, and ODE does the same below
     if (d.lock_rotation) body->setAngularFactor(btVector3(0, 0, 0));
     const int id = static_cast<int>(bodies_.size());
     if (id >= 8) throw std::runtime_error("bullet backend: at most 8 bodies");

@@ -19,7 +19,7 @@ const char* const kFetchDefaultsJson = R"({
   "goal_air_max": 0.45,
   "finger_force": 120.0,
   "friction": 1.0,
-  "solver_iterations": 20,
+  "solver_iterations": 8,
   "substeps": 20,
   "timestep": 0.002,
   "reward": "sparse",

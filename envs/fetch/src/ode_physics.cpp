@@ -52,6 +52,7 @@ class OdePhysics final : public Physics {
       dMassSetBoxTotal(&m, d.mass, 2 * d.half.x, 2 * d.half.y, 2 * d.half.z);
       dBodySetMass(b.body, &m);
       dBodySetAutoDisableFlag(b.body, 0);
+      dBodySetGyroscopicMode(b.body, 0);
       dGeomSetBody(b.geom, b.body);
       dBodySetPosition(b.body, d.pos.x, d.pos.y, d.pos.z);
       dBodySetQuaternion(b.body, q);
@@ -146,7 +147,7 @@ class OdePhysics final : public Physics {
     dBodyID b1 = dGeomGetBody(g1), b2 = dGeomGetBody(g2);
     if (!b1 && !b2) return;
     if (b1 && b2 && dAreConnectedExcluding(b1, b2, dJointTypeContact)) return;
-    constexpr int kMax = 8;
+    constexpr int kMax = 4;  // box-box gives up to 8; 4 hold a face and halve the solver rows
     dContact c[kMax];
     const int n = dCollide(g1, g2, kMax, &c[0].geom, sizeof(dContact));
     if (n <= 0) return;

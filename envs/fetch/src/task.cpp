@@ -133,6 +133,7 @@ void FetchTask::build(const Vec3& grip, double finger_open, const Vec3& cube) {
     slider_[side] = phys_->add_slider(s);
     finger_build_[side] = finger_open;
   }
+  touch_[0] = touch_[1] = false;
 }
 
 Vec3 FetchTask::grip() const {
@@ -145,9 +146,7 @@ double FetchTask::finger(int side) const {
   return finger_build_[side] + phys_->slider_position(slider_[side]);
 }
 
-bool FetchTask::grasped() const {
-  return phys_->in_contact(kLeft, kCube) && phys_->in_contact(kRight, kCube);
-}
+bool FetchTask::grasped() const { return touch_[0] && touch_[1]; }
 
 double FetchTask::object_goal_distance() const { return l2(phys_->body(kCube).pos, goal_); }
 
@@ -244,6 +243,7 @@ void FetchTask::physics_step(const double* a) {
   const Vec3 target{clampd(g.x + kActionScale * a[0], 1.0, 1.6), clampd(g.y + kActionScale * a[1], 0.35, 1.15),
                     clampd(g.z + kActionScale * a[2], kTableTop + (kFingerHalf.z - kFingerCentreAboveGrip) + 0.001, 1.0)};
   const double finger_target = kFingerTravel * 0.5 * (a[3] + 1.0);
+  touch_[0] = touch_[1] = false;
   const double mass = kPalmMass + 2 * kFingerMass;
   const double kp = mass * kMocapOmega * kMocapOmega, kd = 2 * mass * kMocapOmega;
   for (uint32_t s = 0; s < cfg_.substeps; ++s) {
@@ -272,6 +272,12 @@ void FetchTask::physics_step(const double* a) {
     f.y -= 2 * fc;
     phys_->apply_force(kPalm, f);
     phys_->step(cfg_.timestep);
+    // A squeezed contact flickers at solver level; a finger touches the cube if it did in any
+    // of the last five substeps (10 ms) of the env step.
+    if (s + 5 >= cfg_.substeps) {
+      touch_[0] = touch_[0] || phys_->in_contact(kLeft, kCube);
+      touch_[1] = touch_[1] || phys_->in_contact(kRight, kCube);
+    }
   }
 }
 
@@ -347,6 +353,10 @@ StepOutcome FetchTask::step(const double* action, double* o) {
 }
 
 void FetchTask::metrics(double* out) const {
+  if (!started_) {
+    std::fill(out, out + kMetricCount, 0.0);  // no episode yet
+    return;
+  }
   const BodyState cube = phys_->body(kCube);
   out[kSuccess] = task_success() ? 1.0 : 0.0;
   out[kDistance] = error_ ? last_obs_[obs::kGoalDistance] : object_goal_distance();
@@ -398,6 +408,7 @@ bool FetchTask::skill_done(uint32_t skill) const {
 void FetchTask::skill_status(uint32_t skill, double* reward, uint32_t* done) const {
   if (skill >= kSkillCount)
     throw Error(HLR_ERR_INVALID_ARGUMENT, "skill " + std::to_string(skill) + " out of range");
+  if (!started_) throw Error(HLR_ERR_STATE, "skill_status before reset");
   const BodyState cube = phys_->body(kCube);
   const Vec3 g = grip();
   const double grip_obj = l2(g, cube.pos);

@@ -29,7 +29,7 @@ struct TaskConfig {
   double goal_air_max = 0.45;       // goal lifted by U(0, this) when in the air, m
   double finger_force = 120.0;      // force cap of each finger motor, N
   double friction = 1.0;            // Coulomb coefficient of the finger pads, cube and table
-  uint32_t solver_iterations = 20;
+  uint32_t solver_iterations = 8;
   uint32_t substeps = 20;           // physics steps per env step
   double timestep = 0.002;          // s
   bool dense_reward = false;        // false: -1 until success, 0 at success; true: -distance
@@ -60,11 +60,13 @@ inline constexpr double kTableTop = 0.4;
 inline constexpr Vec3 kTableCentre{1.3, 0.75, 0.2}, kTableHalf{0.25, 0.35, 0.2};
 inline constexpr Vec3 kGripStart{1.342, 0.749, 0.555};
 inline constexpr double kFingerTravel = 0.05;        // each finger: 0 (closed) .. 0.05 m
-inline constexpr Vec3 kFingerHalf{0.01, 0.005, 0.03};
+inline constexpr Vec3 kFingerHalf{0.02, 0.005, 0.03};  // pads 4 cm wide, 2.5 cm below the palm gap
 inline constexpr double kFingerCentreAboveGrip = 0.0175;  // fingertips 1.25 cm below the grip point
-inline constexpr Vec3 kPalmHalf{0.02, 0.065, 0.01};
+inline constexpr Vec3 kPalmHalf{0.025, 0.065, 0.01};
 inline constexpr double kPalmCentreAboveGrip = 0.0575;
-inline constexpr double kPalmMass = 2.0, kFingerMass = 0.1;
+// Heavy fingers keep the mass ratios of the palm-finger-cube chain small, so the iterative
+// solvers converge in few iterations.
+inline constexpr double kPalmMass = 1.0, kFingerMass = 0.4;
 }  // namespace scene
 
 struct StepOutcome {
@@ -121,6 +123,7 @@ class FetchTask {
   int slider_[2] = {0, 0};
   Vec3 goal_{};
   bool was_lifted_ = false;
+  bool touch_[2] = {false, false};  // finger-cube contact during the last substeps of the step
   bool error_ = false;
   bool started_ = false;
   std::array<double, obs::kDim> last_obs_{};

@@ -1,0 +1,11 @@
+# Fetch tests: both engine plugins and the expert pack, driven through the C ABI (dlopen).
+foreach(_t fetch_env_test fetch_expert_test)
+  add_executable(${_t} ${_t}.cpp)
+  target_link_libraries(${_t} PRIVATE hilorl::abi GTest::gtest_main ${CMAKE_DL_LIBS})
+  target_compile_definitions(${_t} PRIVATE
+    HLR_FETCH_BULLET_PLUGIN="$<TARGET_FILE:hilorl_fetch_bullet>"
+    HLR_FETCH_ODE_PLUGIN="$<TARGET_FILE:hilorl_fetch_ode>"
+    HLR_FETCH_EXPERT_PLUGIN="$<TARGET_FILE:hilorl_predicates_fetch_expert>")
+  add_dependencies(${_t} hilorl_fetch_bullet hilorl_fetch_ode hilorl_predicates_fetch_expert)
+  gtest_discover_tests(${_t} DISCOVERY_TIMEOUT 60)
+endforeach()

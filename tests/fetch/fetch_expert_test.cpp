@@ -1,0 +1,128 @@
+// predicates.fetch_expert: the paper's Eq. 5 on known observations and inside the environment.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "plugin_host.hpp"
+
+using fetch_test::Env;
+using fetch_test::Library;
+
+namespace {
+
+const Library& expert() {
+  static Library lib(HLR_FETCH_EXPERT_PLUGIN);
+  return lib;
+}
+
+struct Preds {
+  const hlr_predicates_api* api;
+  void* self;
+  explicit Preds(const std::string& config = "{}") {
+    std::string err;
+    self = expert().create("predicates.fetch_expert", config, &err);
+    if (!self) throw std::runtime_error(err);
+    api = static_cast<const hlr_predicates_api*>(expert().component("predicates.fetch_expert").api);
+  }
+  ~Preds() { api->destroy(self); }
+};
+
+// A box with the Fetch names (only the ones Eq. 5 reads plus a decoy), in a shuffled order.
+struct Box {
+  std::vector<const char*> names = {"decoy", "finger_right", "grip_x", "grip_y", "grip_z",
+                                    "object_x", "object_y", "object_z", "finger_left"};
+  std::vector<double> lo = std::vector<double>(9, -1e9), hi = std::vector<double>(9, 1e9);
+  hlr_box box() { return hlr_box{sizeof(hlr_box), 9, lo.data(), hi.data(), names.data()}; }
+};
+
+// obs in Box order: decoy, fr, gx, gy, gz, ox, oy, oz, fl
+std::vector<double> obs(double gx, double gy, double gz, double ox, double oy, double oz, double fl, double fr) {
+  return {123.0, fr, gx, gy, gz, ox, oy, oz, fl};
+}
+
+TEST(FetchExpert, KnownValuesOfEq5) {
+  Preds p;
+  Box b;
+  hlr_box box = b.box();
+  ASSERT_EQ(p.api->bind(p.self, &box), HLR_OK) << p.api->last_error(p.self);
+  ASSERT_EQ(p.api->count(p.self), 2u);
+  hlr_predicate_info info{};
+  ASSERT_EQ(p.api->describe(p.self, 0, &info), HLR_OK);
+  EXPECT_STREQ(info.id, "fetch_expert.can_grab");
+  EXPECT_NE(std::string(info.text).find("|g_left + g_right - 0.1| <= 0.02"), std::string::npos) << info.text;
+  ASSERT_EQ(info.source_count, 8u);
+  EXPECT_EQ(info.sources[0], 5u);  // object_x
+  EXPECT_EQ(info.sources[6], 8u);  // finger_left
+  EXPECT_EQ(info.sources[7], 1u);  // finger_right
+  ASSERT_EQ(p.api->describe(p.self, 1, &info), HLR_OK);
+  EXPECT_STREQ(info.id, "fetch_expert.is_holding");
+
+  std::vector<std::vector<double>> rows = {
+      obs(1.3, 0.7, 0.43, 1.3, 0.7, 0.43, 0.05, 0.05),       // open around: can grab
+      obs(1.3, 0.7, 0.43, 1.3, 0.7, 0.43, 0.025, 0.025),     // closed on a 5 cm cube: holding
+      obs(1.3, 0.7, 0.46, 1.3, 0.7, 0.43, 0.05, 0.05),       // 3 cm above: neither
+      obs(1.3, 0.7, 0.43, 1.31, 0.705, 0.43, 0.0475, 0.05),  // 0.01 + 0.005 + 0.0025 = 0.0175 <= 0.02
+      obs(1.3, 0.7, 0.43, 1.31, 0.71, 0.43, 0.05, 0.05),     // 0.02 + 0.001 gap error: just outside
+      obs(1.3, 0.7, 0.43, 1.3, 0.7, 0.43, 0.0, 0.0),         // closed on nothing: neither
+  };
+  rows[4][8] = 0.049;
+  std::vector<double> flat;
+  for (auto& r : rows) flat.insert(flat.end(), r.begin(), r.end());
+  std::vector<double> out(rows.size() * 2, -1);
+  ASSERT_EQ(p.api->evaluate(p.self, static_cast<uint32_t>(rows.size()), flat.data(), out.data()), HLR_OK);
+  const double expect[][2] = {{1, 0}, {0, 1}, {0, 0}, {1, 0}, {0, 0}, {0, 0}};
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(out[2 * i], expect[i][0]) << "row " << i;
+    EXPECT_EQ(out[2 * i + 1], expect[i][1]) << "row " << i;
+  }
+}
+
+TEST(FetchExpert, ConfiguredThresholdsAndErrors) {
+  // The shrunken cube of the fine-tuning experiment: holding means a 3 cm gap.
+  Preds p(R"({"predicates": [{"name": "is_holding_small", "t": 0.03, "err": 0.01}]})");
+  Box b;
+  hlr_box box = b.box();
+  ASSERT_EQ(p.api->bind(p.self, &box), HLR_OK);
+  ASSERT_EQ(p.api->count(p.self), 1u);
+  auto o = obs(1.3, 0.7, 0.43, 1.302, 0.7, 0.43, 0.015, 0.016);
+  double out = -1;
+  ASSERT_EQ(p.api->evaluate(p.self, 1, o.data(), &out), HLR_OK);
+  EXPECT_EQ(out, 1.0);
+
+  std::string err;
+  EXPECT_EQ(expert().create("predicates.fetch_expert", R"({"predicates": [{"name": "x", "t": 0.1, "eps": 1}]})", &err), nullptr);
+  EXPECT_NE(err.find("predicates[0].eps"), std::string::npos) << err;
+  EXPECT_EQ(expert().create("predicates.fetch_expert", R"({"predicates": [{"name": "x", "t": 0.1, "err": 0}]})", &err), nullptr);
+  EXPECT_NE(err.find("err"), std::string::npos) << err;
+  EXPECT_EQ(expert().create("predicates.fetch_expert", R"({"thresholds": []})", &err), nullptr);
+  EXPECT_NE(err.find("thresholds"), std::string::npos) << err;
+
+  // Binding to a space without the finger features names the missing one.
+  Preds q;
+  Box nb;
+  nb.names[8] = "claw_left";
+  hlr_box bad = nb.box();
+  EXPECT_EQ(q.api->bind(q.self, &bad), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(q.api->last_error(q.self)).find("finger_left"), std::string::npos) << q.api->last_error(q.self);
+}
+
+TEST(FetchExpert, InsideTheEnvironment) {
+  Library bullet(HLR_FETCH_BULLET_PLUGIN);
+  Env env(bullet, "env.fetch_bullet");
+  Preds p;
+  ASSERT_EQ(p.api->bind(p.self, &env.spec.observation), HLR_OK) << p.api->last_error(p.self);
+  double out[2];
+  // Normal start: neither; grab start: can grab; lift start (grasped): holding.
+  const double expect[3][2] = {{0, 0}, {1, 0}, {0, 1}};
+  for (uint32_t skill = 0; skill < 3; ++skill) {
+    for (uint64_t seed = 0; seed < 5; ++seed) {
+      ASSERT_EQ(env.skill_reset(skill, seed), HLR_OK);
+      ASSERT_EQ(p.api->evaluate(p.self, 1, env.obs.data(), out), HLR_OK);
+      EXPECT_EQ(out[0], expect[skill][0]) << "skill " << skill << " seed " << seed;
+      EXPECT_EQ(out[1], expect[skill][1]) << "skill " << skill << " seed " << seed;
+    }
+  }
+}
+
+}  // namespace
