@@ -10,12 +10,18 @@ file(RELATIVE_PATH HILORL_LIB_TO_PLUGINS "/prefix/${CMAKE_INSTALL_LIBDIR}" "/pre
 add_library(hilorl_core STATIC
   src/registry.cpp
   src/components.cpp
-  src/rollout.cpp)
+  src/rollout.cpp
+  src/run_config.cpp
+  src/hierarchy.cpp
+  src/volley.cpp
+  src/ppo.cpp
+  src/checkpoint.cpp
+  src/trainer.cpp)
 add_library(hilorl::core ALIAS hilorl_core)
 target_include_directories(hilorl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(hilorl_core PRIVATE
   HILORL_BIN_TO_PLUGINS="${HILORL_BIN_TO_PLUGINS}" HILORL_LIB_TO_PLUGINS="${HILORL_LIB_TO_PLUGINS}")
-target_link_libraries(hilorl_core PUBLIC hilorl::abi nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
+target_link_libraries(hilorl_core PUBLIC hilorl::nn hilorl::abi nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
 
 add_subdirectory(cli)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/conformance/CMakeLists.txt")

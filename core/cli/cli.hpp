@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hilorl/core/registry.hpp"
+#include "hilorl/core/trainer.hpp"
 
 namespace hilorl::cli {
 
@@ -24,7 +25,22 @@ struct Context {
 // A JSON object given inline or as a file name. `what` names the option in errors.
 std::string json_arg(const std::string& value, const std::string& what);
 
+// The options every training command shares.
+struct TrainSetup {
+  explicit TrainSetup(CLI::App* cmd);
+  TrainOptions options() const;
+  std::string config_file, env, out;
+  std::vector<std::string> sets;
+  int64_t seed = -1;
+  int workers = 0;
+  bool resume = false;
+};
+// Run the stages with progress on stderr; Ctrl-C stops cleanly (exit 130) keeping the checkpoint.
+EvalReport run_training(Context& ctx, TrainOptions o);
+void print_eval(const EvalReport& r, const std::string& title);
+
 void add_plugins(CLI::App& app, Context& ctx);
+void add_train(CLI::App& app, Context& ctx);
 void add_rollout(CLI::App& app, Context& ctx);
 void add_run(CLI::App& app, Context& ctx);
 

@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"debug", "info", "warning", "error"}));
   add_plugins(app, ctx);
   add_rollout(app, ctx);
+  add_train(app, ctx);
   add_run(app, ctx);
   try {
     app.parse(argc, argv);

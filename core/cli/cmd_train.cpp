@@ -1,0 +1,153 @@
+// pretrain | train | eval: the training stages and evaluation of a run directory.
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli.hpp"
+#include "hilorl/core/run_config.hpp"
+#include "hilorl/core/trainer.hpp"
+
+namespace hilorl::cli {
+
+namespace {
+
+std::atomic<bool> g_interrupt{false};
+
+void on_sigint(int) { g_interrupt = true; }
+
+std::string read_text(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw Error("--config: cannot read " + path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+std::string fmt_duration(double s) {
+  char buf[32];
+  if (s >= 3600) std::snprintf(buf, sizeof buf, "%dh%02dm", int(s / 3600), int(s / 60) % 60);
+  else if (s >= 60) std::snprintf(buf, sizeof buf, "%dm%02ds", int(s / 60), int(s) % 60);
+  else std::snprintf(buf, sizeof buf, "%.0fs", s);
+  return buf;
+}
+
+void print_progress(const Progress& p) {
+  std::string m;
+  for (const char* k : {"success", "skill_success", "mean_return", "mean_length", "m_crashed", "m_speed", "temperature"}) {
+    auto it = p.metrics.find(k);
+    if (it == p.metrics.end()) continue;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "  %s %.3f", k[0] == 'm' && k[1] == '_' ? k + 2 : k, it->second);
+    m += buf;
+  }
+  std::fprintf(stderr, "[%s %u/%u] %llu steps, %.0f steps/s, ETA %s%s\n", p.stage.c_str(), p.epoch, p.epochs,
+               static_cast<unsigned long long>(p.env_steps), p.steps_per_second, fmt_duration(p.eta_seconds).c_str(),
+               m.c_str());
+}
+
+}  // namespace
+
+void print_eval(const EvalReport& r, const std::string& title) {
+  std::printf("%s: %u episodes, mean length %.2f, mean return %.3f  (%.0f steps/s)\n", title.c_str(), r.episodes,
+              r.length.mean, r.ret.mean, r.steps_per_second);
+  for (const auto& [k, v] : r.metrics)
+    std::printf("  %-16s %.4f  [%.4f, %.4f]\n", k.c_str(), v.mean, v.low, v.high);
+  if (!r.option_share.empty()) {
+    std::printf("  option share:");
+    for (const auto& [k, v] : r.option_share) std::printf(" %s %.2f", k.c_str(), v);
+    std::printf("\n");
+  }
+}
+
+TrainSetup::TrainSetup(CLI::App* cmd) {
+  cmd->add_option("--config", config_file, "A run config (JSON file); see docs/config.md");
+  cmd->add_option("--env", env, "Environment id; selects its embedded preset");
+  cmd->add_option("--set", sets, "Override a config key: key.path=value (repeatable)");
+  cmd->add_option("--out", out, "Run directory (default runs/<env>-s<seed>)");
+  cmd->add_option("--seed", seed, "Seed (overrides the config's)");
+  cmd->add_option("--workers", workers, "Rollout worker threads (results do not depend on it)");
+  cmd->add_flag("--resume", resume, "Continue from the run directory's checkpoint");
+}
+
+TrainOptions TrainSetup::options() const {
+  std::vector<std::string> s = sets;
+  if (seed >= 0) s.push_back("seed=" + std::to_string(seed));
+  if (workers > 0) s.push_back("workers=" + std::to_string(workers));
+  TrainOptions o;
+  o.config = resolve_run_config(env, config_file.empty() ? "" : read_text(config_file), s);
+  o.out_dir = out.empty() ? "runs/" + o.config["env"]["id"].get<std::string>() + "-s" + std::to_string(o.config["seed"].get<uint64_t>()) : out;
+  o.resume = resume;
+  o.progress = print_progress;
+  o.interrupt = &g_interrupt;
+  return o;
+}
+
+EvalReport run_training(Context& ctx, TrainOptions o) {
+  g_interrupt = false;
+  auto previous = std::signal(SIGINT, on_sigint);
+  try {
+    Trainer t(ctx.registry(), o);
+    std::fprintf(stderr, "run directory: %s\n", t.out_dir().c_str());
+    EvalReport r = t.run();
+    std::signal(SIGINT, previous);
+    return r;
+  } catch (const Interrupted& e) {
+    std::signal(SIGINT, previous);
+    std::fprintf(stderr, "hilorl: %s\n", e.what());
+    std::exit(130);
+  } catch (...) {
+    std::signal(SIGINT, previous);
+    throw;
+  }
+}
+
+void add_train(CLI::App& app, Context& ctx) {
+  auto* pre = app.add_subcommand("pretrain", "Stage 1 only: pre-train one option policy per environment skill");
+  auto pre_setup = std::make_shared<TrainSetup>(pre);
+  pre->callback([&ctx, pre_setup] {
+    TrainOptions o = pre_setup->options();
+    o.pretrain_only = true;
+    run_training(ctx, o);
+    std::printf("pre-trained pool: %s/pretrained\n", o.out_dir.c_str());
+  });
+
+  auto* cmd = app.add_subcommand("train", "Train: pre-train the options, the planner (HiLoRL*), then jointly (HiLoRL)");
+  auto setup = std::make_shared<TrainSetup>(cmd);
+  auto no_joint = std::make_shared<bool>(false), flat = std::make_shared<bool>(false), json = std::make_shared<bool>(false);
+  auto pool = std::make_shared<std::string>();
+  cmd->add_flag("--no-joint", *no_joint, "Stop after planner training (the paper's HiLoRL*)");
+  cmd->add_flag("--flat", *flat, "Train the flat baseline: one policy on the environment reward, no planner");
+  cmd->add_option("--pool", *pool, "Load pre-trained options from DIR/pretrained (skip stage 1)");
+  cmd->add_flag("--json", *json, "Print the evaluation as JSON");
+  cmd->callback([&ctx, setup, no_joint, flat, pool, json] {
+    TrainOptions o = setup->options();
+    o.no_joint = *no_joint;
+    o.flat = *flat;
+    if (!pool->empty()) o.pool_dir = *pool + "/pretrained";
+    EvalReport r = run_training(ctx, o);
+    if (*json) std::printf("%s\n", r.to_json().dump(2).c_str());
+    else print_eval(r, "evaluation");
+    std::printf("run directory: %s\n", o.out_dir.c_str());
+  });
+
+  auto* ev = app.add_subcommand("eval", "Evaluate a run directory over seeded episodes (deterministic decisions)");
+  auto run_dir = std::make_shared<std::string>();
+  auto episodes = std::make_shared<uint32_t>(100);
+  auto ev_json = std::make_shared<bool>(false);
+  auto ev_workers = std::make_shared<int>(0);
+  ev->add_option("--run", *run_dir, "Run directory")->required();
+  ev->add_option("--episodes", *episodes, "Episodes")->capture_default_str();
+  ev->add_option("--workers", *ev_workers, "Rollout worker threads");
+  ev->add_flag("--json", *ev_json, "Print JSON (episodes, mean_return, mean_length, metrics with 95 % intervals)");
+  ev->callback([&ctx, run_dir, episodes, ev_json, ev_workers] {
+    auto t = Trainer::open_run(ctx.registry(), *run_dir, *ev_workers);
+    EvalReport r = t->evaluate(*episodes);
+    if (*ev_json) std::printf("%s\n", r.to_json().dump(2).c_str());
+    else print_eval(r, *run_dir);
+  });
+}
+
+}  // namespace hilorl::cli

@@ -1,0 +1,27 @@
+// PPO for planners, once, for any planner: the planner is a differentiable function (logits over
+// options from P0) reached through its parameter and gradient buffers; the critic is the core's
+// MLP over P0. Clipped objective, clipped value loss, entropy bonus, GAE over volleys, normalised
+// advantages, Adam on both.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "hilorl/core/rng.hpp"
+#include "hilorl/core/volley.hpp"
+
+namespace hilorl {
+
+struct PpoParams {
+  double clip = 0.2, value_clip = 0.2, gamma = 0.99, lambda = 0.9, entropy = 0.01, value_coef = 0.5;
+  uint32_t epochs = 4, minibatch = 64;
+  static PpoParams from(const nlohmann::json& ppo);
+};
+
+struct PpoStats {
+  double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
+  uint32_t samples = 0;
+};
+
+PpoStats ppo_update(Hierarchy& h, const std::vector<Episode>& episodes, const PpoParams& p, Rng& rng);
+
+}  // namespace hilorl

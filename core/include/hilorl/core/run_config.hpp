@@ -1,0 +1,25 @@
+// The configuration of a training run: every key with its default (docs/config.md documents
+// them), embedded presets per environment, and overrides from a file and `--set key=value`.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace hilorl {
+
+using json = nlohmann::json;
+
+// The defaults of every key (one JSON object).
+const json& run_defaults();
+// The embedded preset for an environment id ({} when there is none): the paper's settings,
+// scaled to this machine.
+json env_preset(const std::string& env_id);
+
+// defaults <- preset(env) <- file <- sets, with unknown keys rejected (named, with a suggestion).
+// `env_id` may be empty (then the file or the sets must give env.id). Each set is "a.b.c=value",
+// value parsed as JSON when it parses, else taken as a string.
+json resolve_run_config(const std::string& env_id, const std::string& file_json, const std::vector<std::string>& sets);
+
+}  // namespace hilorl

@@ -1,0 +1,99 @@
+// The training stages over whatever components are loaded:
+//   1. skill pre-training: each option policy learns its environment skill (the "pool");
+//   2. planner training (Algorithm 1): options fixed, PPO on volley rewards (HiLoRL*);
+//   3. joint training (Algorithms 1 + 2): every epoch updates both levels (HiLoRL);
+// or the flat baseline (one policy on the environment reward, no planner). Each epoch ends
+// with an atomic checkpoint; --resume continues bit-for-bit.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hilorl/core/hierarchy.hpp"
+#include "hilorl/core/rng.hpp"
+
+namespace hilorl {
+
+struct Progress {
+  std::string stage;
+  uint32_t epoch = 0, epochs = 0;
+  uint64_t env_steps = 0;
+  double steps_per_second = 0, eta_seconds = 0;
+  std::map<std::string, double> metrics;
+};
+
+struct TrainOptions {
+  nlohmann::json config;     // resolved (run_config.hpp)
+  std::string out_dir;
+  bool no_joint = false;     // stop after planner training (HiLoRL*)
+  bool flat = false;         // the flat baseline instead of the hierarchy
+  bool resume = false;       // continue from out_dir/checkpoint.bin
+  bool pretrain_only = false;
+  std::string pool_dir;      // load pre-trained options from here instead of pre-training
+  std::function<void(const Progress&)> progress;
+  const std::atomic<bool>* interrupt = nullptr;  // set -> stop at the next episode, keep the last checkpoint
+};
+
+struct MetricStat {
+  double mean = 0, low = 0, high = 0;  // 95 % confidence interval
+};
+
+struct EvalReport {
+  uint32_t episodes = 0;
+  MetricStat ret, length;
+  std::map<std::string, MetricStat> metrics;
+  std::map<std::string, double> option_share;  // fraction of steps each option acted
+  double seconds = 0, steps_per_second = 0;
+  nlohmann::json to_json() const;
+};
+
+// Thrown when TrainOptions::interrupt is set; the last checkpoint is intact.
+struct Interrupted : Error {
+  using Error::Error;
+};
+
+class Trainer {
+ public:
+  Trainer(const Registry& registry, TrainOptions options);
+  ~Trainer();
+  // Run the remaining stages, then evaluate (eval.episodes) and write eval.json.
+  EvalReport run();
+  // Evaluate the current state over `episodes` seeded episodes (deterministic decisions).
+  EvalReport evaluate(uint32_t episodes);
+  Hierarchy& hierarchy() { return *h_; }
+  const nlohmann::json& config() const { return opt_.config; }
+  const std::string& out_dir() const { return opt_.out_dir; }
+  // Load the final (or latest) state of a run directory for evaluation or synthesis.
+  static std::unique_ptr<Trainer> open_run(const Registry& registry, const std::string& run_dir, int workers);
+
+ private:
+  struct State;
+  void pretrain();
+  void train_planner(bool joint);
+  void train_flat();
+  double skill_success(uint32_t skill, uint32_t episodes);
+  EvalReport evaluate_flat(uint32_t episodes);
+  void save_checkpoint();
+  void load_checkpoint(const std::string& path);
+  void add_row(const std::string& stage, uint32_t epoch, const std::map<std::string, double>& values);
+  void write_pool();
+  void load_pool(const std::string& dir);
+  void check_interrupt() const;
+  void report(const std::string& stage, uint32_t epoch, uint32_t epochs, const std::map<std::string, double>& m);
+
+  const Registry& registry_;
+  TrainOptions opt_;
+  std::unique_ptr<Hierarchy> h_;
+  std::unique_ptr<Policy> flat_;
+  std::unique_ptr<State> s_;
+  std::vector<std::string> columns_;
+  double started_ = 0;
+};
+
+}  // namespace hilorl

@@ -1,0 +1,66 @@
+// Volley rollouts (the paper's Algorithm 1, with Algorithm 2's low-level transitions):
+// observation -> P0 -> planner decision delta, taken every `volley` steps -> the chosen option
+// acts for the volley -> volley reward r' = the sum of the environment rewards.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include "hilorl/core/hierarchy.hpp"
+
+namespace hilorl {
+
+struct Volley {
+  std::vector<double> preds;  // P0 at the decision
+  uint32_t option = 0;
+  double logp = 0;            // log pi(option | P0) under the collecting planner
+  double value = 0;           // critic value of P0
+  double reward = 0;          // r'
+  uint32_t steps = 0;
+};
+
+struct Episode {
+  std::vector<Volley> volleys;
+  std::vector<double> final_preds;  // P0 after the last step (for bootstrapping a truncation)
+  bool terminated = false;          // the MDP ended (no bootstrap)
+  double ret = 0;
+  uint32_t length = 0;
+  std::vector<double> metrics;
+  std::vector<uint32_t> option_steps;  // env steps taken by each option
+};
+
+enum class VolleyMode {
+  collect,   // sample delta from the training planner; options act deterministically
+  joint,     // as collect, and options explore and learn from the surrogate reward
+  evaluate,  // delta = argmax of the evaluation planner; options deterministic
+};
+
+struct VolleyHooks {
+  // Called at every decision with P0 and the planner's choice; may return another option
+  // (the automaton replay uses this to take control). Return `choice` to keep it.
+  std::function<uint32_t(const double* preds, uint32_t choice)> decide;
+};
+
+struct VolleyParams {
+  uint32_t volley = 4;
+  double alpha = 0.1;  // surrogate bonus
+  bool explore = true; // joint mode: options explore
+};
+
+// One episode on worker `w` from `seed`. `noise_seed` seeds the planner's training noise and the
+// decision sampling. In joint mode every transition goes to the option that produced it, with
+// R = r + alpha * 1[delta' != delta and w' > w] (delta', w' = the planner's choice and the
+// critic's value at the next state).
+Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mode, const VolleyParams& p,
+                           const VolleyHooks* hooks = nullptr);
+
+// `count` episodes with seeds derived from `base_seed` + index, on all workers; results in
+// episode order and identical for any number of workers (modes collect and evaluate only:
+// joint mode learns online and runs on worker 0).
+std::vector<Episode> run_volley_episodes(Hierarchy& h, uint64_t base_seed, uint32_t count, VolleyMode mode,
+                                         const VolleyParams& p, const VolleyHooks* hooks = nullptr);
+
+// Softmax in place over n logits; returns log-sum-exp.
+double softmax(double* x, uint32_t n);
+
+}  // namespace hilorl

@@ -1,0 +1,164 @@
+#include "hilorl/core/run_config.hpp"
+
+#include "hilorl/core/error.hpp"
+#include "hilorl/cpp/plugin.hpp"
+
+namespace hilorl {
+
+// Empty objects ({}) are free-form: a component's own config, validated by the component.
+const json& run_defaults() {
+  static const json d = json::parse(R"({
+    "seed": 0,
+    "workers": 1,
+    "env": {"id": "env.waypoints", "config": {}},
+    "predicates": [{"id": "predicates.interval", "config": "env-default"}],
+    "planner": {"id": "planner.dlm", "config": {}},
+    "policy": {"id": "policy.ddpg", "config": {}},
+    "volley": 4,
+    "pretrain": {
+      "steps": 20000,
+      "episode_steps": 50,
+      "eval_every": 2000,
+      "eval_episodes": 20,
+      "success": 0.9,
+      "updates_per_step": 1
+    },
+    "planner_training": {"epochs": 30, "episodes": 16},
+    "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true},
+    "flat": {"steps": 20000, "eval_every": 5000, "updates_per_step": 1},
+    "ppo": {
+      "lr": 0.005,
+      "critic_lr": 0.001,
+      "weight_decay": 0.0,
+      "clip": 0.2,
+      "value_clip": 0.2,
+      "epochs": 4,
+      "minibatch": 64,
+      "gamma": 0.99,
+      "lambda": 0.9,
+      "entropy": 0.01,
+      "value_coef": 0.5,
+      "max_grad_norm": 0.5,
+      "critic_hidden": [64, 64],
+      "success_threshold": 0.5
+    },
+    "eval": {"episodes": 100},
+    "automaton": {"traces": 2000, "replay_episodes": 100}
+  })");
+  return d;
+}
+
+json env_preset(const std::string& env_id) {
+  if (env_id == "env.waypoints")
+    return json::parse(R"({
+      "env": {"id": "env.waypoints"},
+      "volley": 4,
+      "pretrain": {"steps": 6000, "episode_steps": 40, "eval_every": 1000, "success": 0.9},
+      "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "warmup_steps": 500}},
+      "planner": {"config": {"depth": 2}},
+      "planner_training": {"epochs": 15, "episodes": 16},
+      "joint": {"epochs": 5, "episodes": 8}
+    })");
+  if (env_id == "env.highway")
+    return json::parse(R"({
+      "env": {"id": "env.highway"},
+      "volley": 5,
+      "planner": {"config": {"depth": 7}},
+      "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "gamma": 0.99, "actor_lr": 0.0005, "critic_lr": 0.0005, "buffer_size": 50000}},
+      "pretrain": {"steps": 15000, "episode_steps": 60, "eval_every": 3000, "success": 0.9},
+      "planner_training": {"epochs": 40, "episodes": 16},
+      "joint": {"epochs": 20, "episodes": 8},
+      "eval": {"episodes": 500},
+      "automaton": {"traces": 2000}
+    })");
+  if (env_id == "env.fetch_bullet" || env_id == "env.fetch_ode")
+    return json::parse(R"({
+      "env": {"id": ")" + env_id + R"("},
+      "volley": 5,
+      "planner": {"config": {"depth": 3}},
+      "policy": {"config": {"actor_hidden": [256, 256], "critic_hidden": [256, 256], "batch_size": 256, "gamma": 0.95, "actor_lr": 0.0001, "critic_lr": 0.0001, "buffer_size": 200000}},
+      "pretrain": {"steps": 30000, "episode_steps": 50, "eval_every": 5000, "success": 0.8},
+      "planner_training": {"epochs": 30, "episodes": 16},
+      "joint": {"epochs": 10, "episodes": 8},
+      "eval": {"episodes": 300}
+    })");
+  return json::object();
+}
+
+namespace {
+
+// Merge `over` into `base`: unknown keys are errors (named, with the closest known key); a
+// component's "config" is merged deeply without checks (the component validates it); lists and
+// scalars are replaced.
+void merge(json& base, const json& over, const std::string& where, bool free_form = false) {
+  if (!over.is_object()) throw Error(where + ": expected a JSON object, got " + std::string(over.type_name()));
+  for (auto it = over.begin(); it != over.end(); ++it) {
+    const std::string path = where + "." + it.key();
+    if (!free_form && !base.contains(it.key())) {
+      std::string msg = "unknown config key '" + path + "'";
+      std::string near = sdk::closest_key(it.key(), base);
+      if (!near.empty()) msg += " (did you mean '" + near + "'?)";
+      throw Error(msg);
+    }
+    json& slot = base[it.key()];
+    if (slot.is_object() && it.value().is_object())
+      merge(slot, it.value(), path, free_form || it.key() == "config");
+    else
+      slot = it.value();
+  }
+}
+
+json parse_set(const std::string& set) {
+  size_t eq = set.find('=');
+  if (eq == std::string::npos || eq == 0) throw Error("--set '" + set + "': expected key=value");
+  std::string path = set.substr(0, eq), text = set.substr(eq + 1);
+  json value;
+  try {
+    value = json::parse(text);
+  } catch (const json::parse_error&) {
+    value = text;
+  }
+  // "a.b.c" -> {"a": {"b": {"c": value}}}
+  json out = value;
+  size_t end = path.size();
+  while (true) {
+    size_t dot = path.rfind('.', end - 1);
+    std::string key = path.substr(dot == std::string::npos ? 0 : dot + 1, end - (dot == std::string::npos ? 0 : dot + 1));
+    if (key.empty()) throw Error("--set '" + set + "': empty key in '" + path + "'");
+    out = json{{key, out}};
+    if (dot == std::string::npos) break;
+    end = dot;
+  }
+  return out;
+}
+
+}  // namespace
+
+json resolve_run_config(const std::string& env_id, const std::string& file_json, const std::vector<std::string>& sets) {
+  json cfg = run_defaults();
+  json file = json::object();
+  if (!file_json.empty()) {
+    try {
+      file = json::parse(file_json);
+    } catch (const json::parse_error& e) {
+      throw Error(std::string("run config is not valid JSON: ") + e.what());
+    }
+  }
+  std::vector<json> set_objs;
+  for (const auto& s : sets) set_objs.push_back(parse_set(s));
+  // Which environment: --env, else the file's, else a set's, else the default.
+  std::string id = env_id;
+  if (id.empty() && file.contains("env") && file["env"].contains("id")) id = file["env"]["id"].get<std::string>();
+  for (const auto& s : set_objs)
+    if (s.contains("env") && s["env"].is_object() && s["env"].contains("id")) id = s["env"]["id"].get<std::string>();
+  if (id.empty()) id = cfg["env"]["id"].get<std::string>();
+  merge(cfg, env_preset(id), "preset");
+  merge(cfg, file, "config");
+  for (size_t i = 0; i < sets.size(); ++i) merge(cfg, set_objs[i], "--set");
+  cfg["env"]["id"] = id;
+  if (cfg["volley"].get<int>() < 1) throw Error("config key 'volley' must be >= 1");
+  if (cfg["workers"].get<int>() < 1) throw Error("config key 'workers' must be >= 1");
+  return cfg;
+}
+
+}  // namespace hilorl

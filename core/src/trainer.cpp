@@ -1,0 +1,588 @@
+#include "hilorl/core/trainer.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "hilorl/core/checkpoint.hpp"
+#include "hilorl/core/ppo.hpp"
+#include "hilorl/core/volley.hpp"
+#include "hilorl/cpp/plugin.hpp"
+
+namespace fs = std::filesystem;
+
+namespace hilorl {
+
+namespace {
+
+double now_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Mean and a 95 % interval: Wilson's for rates (values all 0 or 1), normal otherwise.
+MetricStat summarise(const std::vector<double>& xs) {
+  MetricStat s;
+  const double n = static_cast<double>(xs.size());
+  if (xs.empty()) return s;
+  bool binary = true;
+  double sum = 0;
+  for (double x : xs) {
+    sum += x;
+    binary = binary && (x == 0.0 || x == 1.0);
+  }
+  s.mean = sum / n;
+  const double z = 1.959963984540054;
+  if (binary) {
+    double centre = (s.mean + z * z / (2 * n)) / (1 + z * z / n);
+    double half = z * std::sqrt(s.mean * (1 - s.mean) / n + z * z / (4 * n * n)) / (1 + z * z / n);
+    s.low = centre - half;
+    s.high = centre + half;
+  } else {
+    double var = 0;
+    for (double x : xs) var += (x - s.mean) * (x - s.mean);
+    double half = n > 1 ? z * std::sqrt(var / (n - 1) / n) : 0.0;
+    s.low = s.mean - half;
+    s.high = s.mean + half;
+  }
+  return s;
+}
+
+nlohmann::json stat_json(const MetricStat& s) { return {{"mean", s.mean}, {"ci95", {s.low, s.high}}}; }
+
+std::string fmt(double v) {
+  std::ostringstream o;
+  o.precision(10);
+  o << v;
+  return o.str();
+}
+
+constexpr uint32_t kStateMagic = 0x54534C48;  // "HLST"
+constexpr uint32_t kStateVersion = 1;
+
+}  // namespace
+
+nlohmann::json EvalReport::to_json() const {
+  nlohmann::json m = nlohmann::json::object();
+  for (const auto& [k, v] : metrics) m[k] = stat_json(v);
+  return {{"episodes", episodes},        {"mean_return", stat_json(ret)}, {"mean_length", stat_json(length)},
+          {"metrics", m},                {"option_share", option_share},   {"seconds", seconds},
+          {"steps_per_second", steps_per_second}};
+}
+
+// Everything the core needs to continue a run bit-for-bit (components keep their own state).
+struct Trainer::State {
+  std::string stage = "pretrain";  // pretrain, planner, joint, flat, done
+  uint32_t epoch = 0;              // within the stage
+  uint32_t skill = 0;              // pretrain: the skill being learned
+  uint64_t skill_steps = 0;        // pretrain: steps on that skill
+  uint64_t env_steps = 0, episodes = 0;
+  uint64_t rng = 0;
+  std::vector<std::string> rows;   // the metrics CSV, without its header
+};
+
+Trainer::Trainer(const Registry& registry, TrainOptions options)
+    : registry_(registry), opt_(std::move(options)), s_(std::make_unique<State>()) {
+  const auto& cfg = opt_.config;
+  const int workers = cfg["workers"].get<int>();
+  h_ = std::make_unique<Hierarchy>(registry_, cfg, workers, !opt_.flat);
+  if (opt_.flat) {
+    const hlr_env_spec& spec = h_->master().env->spec();
+    flat_ = std::make_unique<Policy>(registry_.get(cfg["policy"]["id"], HLR_KIND_POLICY), cfg["policy"]["config"].dump(),
+                                     registry_.host(), spec.observation, spec.action, Rng::derive(cfg["seed"], 50));
+    s_->stage = "flat";
+  }
+  s_->rng = Rng::derive(cfg["seed"], 4);
+  columns_ = {"stage", "epoch", "env_steps", "episodes", "mean_return", "mean_length", "success"};
+  for (const auto& m : h_->metric_names()) columns_.push_back("m_" + m);
+  for (const char* c : {"skill_success", "policy_loss", "value_loss", "entropy", "approx_kl", "temperature", "critic_loss"})
+    columns_.push_back(c);
+  fs::create_directories(opt_.out_dir);
+  std::string ckpt = opt_.out_dir + "/checkpoint.bin";
+  if (opt_.resume) {
+    if (!fs::exists(ckpt)) throw Error("--resume: no checkpoint at " + ckpt);
+    load_checkpoint(ckpt);
+  } else {
+    write_file_atomic(opt_.out_dir + "/config.json", cfg.dump(2) + "\n");
+    if (!opt_.pool_dir.empty() && !opt_.flat) {
+      load_pool(opt_.pool_dir);
+      s_->stage = "planner";
+    }
+  }
+  started_ = now_seconds();
+}
+
+Trainer::~Trainer() = default;
+
+void Trainer::check_interrupt() const {
+  if (opt_.interrupt && opt_.interrupt->load())
+    throw Interrupted("interrupted: the last checkpoint in " + opt_.out_dir + " is intact; continue with --resume");
+}
+
+void Trainer::report(const std::string& stage, uint32_t epoch, uint32_t epochs, const std::map<std::string, double>& m) {
+  if (!opt_.progress) return;
+  Progress p;
+  p.stage = stage;
+  p.epoch = epoch;
+  p.epochs = epochs;
+  p.env_steps = s_->env_steps;
+  double elapsed = now_seconds() - started_;
+  p.steps_per_second = elapsed > 0 ? s_->env_steps / elapsed : 0;
+  p.eta_seconds = epoch > 0 && epochs > epoch ? elapsed / epoch * (epochs - epoch) : 0;
+  p.metrics = m;
+  opt_.progress(p);
+}
+
+void Trainer::add_row(const std::string& stage, uint32_t epoch, const std::map<std::string, double>& values) {
+  std::string row = stage + "," + std::to_string(epoch) + "," + std::to_string(s_->env_steps) + "," + std::to_string(s_->episodes);
+  for (size_t c = 4; c < columns_.size(); ++c) {
+    auto it = values.find(columns_[c]);
+    row += "," + (it == values.end() ? std::string() : fmt(it->second));
+  }
+  s_->rows.push_back(row);
+  std::string csv;
+  for (size_t c = 0; c < columns_.size(); ++c) csv += (c ? "," : "") + columns_[c];
+  csv += "\n";
+  for (const auto& r : s_->rows) csv += r + "\n";
+  write_file_atomic(opt_.out_dir + "/metrics.csv", csv);
+}
+
+// ------------------------------------------------------------------ stage 1: skills
+
+double Trainer::skill_success(uint32_t skill, uint32_t episodes) {
+  Worker& w = h_->master();
+  const auto& pc = opt_.config["pretrain"];
+  const uint32_t max_steps = pc["episode_steps"];
+  std::vector<double> obs(h_->obs_dim()), next(h_->obs_dim()), act(h_->act_dim());
+  uint32_t ok = 0;
+  for (uint32_t e = 0; e < episodes; ++e) {
+    w.env->skill_reset(skill, Rng::derive(opt_.config["seed"], 777) + e, obs.data());
+    for (uint32_t t = 0; t < max_steps; ++t) {
+      w.options[skill]->act(1, obs.data(), false, act.data());
+      hlr_step_result r = w.env->step(act.data(), next.data());
+      double reward;
+      uint32_t done = 0;
+      w.env->skill_status(skill, &reward, &done);
+      if (done) {
+        ++ok;
+        break;
+      }
+      if (r.terminated || r.truncated) break;
+      std::swap(obs, next);
+    }
+  }
+  return episodes ? static_cast<double>(ok) / episodes : 0.0;
+}
+
+void Trainer::pretrain() {
+  const auto& pc = opt_.config["pretrain"];
+  const uint64_t budget = pc["steps"], eval_every = pc["eval_every"];
+  const uint32_t max_steps = pc["episode_steps"], eval_eps = pc["eval_episodes"], ups = pc["updates_per_step"];
+  const double target = pc["success"];
+  Worker& w = h_->master();
+  std::vector<double> obs(h_->obs_dim()), next(h_->obs_dim()), act(h_->act_dim());
+  const uint64_t seed = opt_.config["seed"];
+  for (; s_->skill < h_->option_count(); ++s_->skill, s_->skill_steps = 0, s_->epoch = 0) {
+    const uint32_t k = s_->skill;
+    Policy& pol = *w.options[k];
+    const std::string stage = "pretrain/" + h_->option_names()[k];
+    const uint32_t chunks = static_cast<uint32_t>((budget + eval_every - 1) / eval_every);
+    bool reached = false;
+    while (s_->skill_steps < budget && !reached) {
+      // One chunk of eval_every steps, then evaluate, log and checkpoint.
+      const uint64_t chunk_end = std::min<uint64_t>(budget, s_->skill_steps + eval_every);
+      double critic_loss = 0;
+      uint32_t n_upd = 0;
+      while (s_->skill_steps < chunk_end) {
+        check_interrupt();
+        w.env->skill_reset(k, Rng::derive(seed, 10 + k) + s_->episodes, obs.data());
+        pol.episode_start();
+        ++s_->episodes;
+        for (uint32_t t = 0; t < max_steps && s_->skill_steps < chunk_end; ++t) {
+          pol.act(1, obs.data(), true, act.data());
+          hlr_step_result r = w.env->step(act.data(), next.data());
+          double reward;
+          uint32_t done = 0;
+          w.env->skill_status(k, &reward, &done);
+          pol.observe(obs.data(), act.data(), reward, next.data(), done || r.terminated);
+          hlr_policy_stats st = pol.update(ups);
+          if (st.updates) critic_loss += st.critic_loss, ++n_upd;
+          ++s_->skill_steps;
+          ++s_->env_steps;
+          if (done || r.terminated || r.truncated) break;
+          std::swap(obs, next);
+        }
+      }
+      double success = skill_success(k, eval_eps);
+      reached = success >= target;
+      ++s_->epoch;
+      std::map<std::string, double> m{{"skill_success", success}};
+      if (n_upd) m["critic_loss"] = critic_loss / n_upd;
+      add_row(stage, s_->epoch, m);
+      report(stage, s_->epoch, chunks, m);
+      if (reached || s_->skill_steps >= budget) break;
+      save_checkpoint();
+    }
+    if (!reached && opt_.progress)
+      std::fprintf(stderr, "note: skill '%s' did not reach success %.2f within %llu steps\n", h_->option_names()[k].c_str(),
+                   target, static_cast<unsigned long long>(budget));
+    if (s_->skill + 1 < h_->option_count()) {
+      // Save with the next skill as the resume point.
+      ++s_->skill;
+      s_->skill_steps = 0;
+      s_->epoch = 0;
+      save_checkpoint();
+      --s_->skill;
+    }
+  }
+  h_->sync_replicas(true);
+  write_pool();
+}
+
+void Trainer::write_pool() {
+  const std::string dir = opt_.out_dir + "/pretrained";
+  nlohmann::json pool = {{"policy", opt_.config["policy"]}, {"options", nlohmann::json::array()}};
+  for (uint32_t k = 0; k < h_->option_count(); ++k) {
+    std::string file = std::to_string(k) + "_" + h_->option_names()[k] + ".bin";
+    std::vector<uint8_t> blob = seal_checkpoint(h_->master().options[k]->save(0));
+    write_file_atomic(dir + "/" + file, blob.data(), blob.size());
+    pool["options"].push_back({{"skill", h_->option_names()[k]}, {"file", file}});
+  }
+  write_file_atomic(dir + "/pool.json", pool.dump(2) + "\n");
+}
+
+void Trainer::load_pool(const std::string& dir) {
+  nlohmann::json pool;
+  try {
+    std::vector<uint8_t> text = read_file(dir + "/pool.json");
+    pool = nlohmann::json::parse(text.begin(), text.end());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(dir + "/pool.json: " + e.what());
+  }
+  for (uint32_t k = 0; k < h_->option_count(); ++k) {
+    const std::string& name = h_->option_names()[k];
+    const nlohmann::json* entry = nullptr;
+    for (const auto& o : pool["options"])
+      if (o["skill"] == name) entry = &o;
+    if (!entry) throw Error(dir + "/pool.json has no option for skill '" + name + "'");
+    std::string path = dir + "/" + (*entry)["file"].get<std::string>();
+    h_->master().options[k]->load(open_checkpoint(read_file(path), path));
+  }
+  h_->sync_replicas(true);
+}
+
+// ------------------------------------------------------------------ stages 2 and 3: the planner
+
+void Trainer::train_planner(bool joint) {
+  const auto& cfg = opt_.config;
+  const auto& sc = joint ? cfg["joint"] : cfg["planner_training"];
+  const uint32_t epochs = sc["epochs"], episodes = sc["episodes"];
+  const PpoParams ppo = PpoParams::from(cfg["ppo"]);
+  VolleyParams vp;
+  vp.volley = cfg["volley"];
+  if (joint) {
+    vp.alpha = sc["alpha"];
+    vp.explore = sc["explore"];
+  }
+  const double threshold = cfg["ppo"]["success_threshold"];
+  const std::string stage = joint ? "joint" : "planner";
+  const int sm = h_->success_metric();
+  for (; s_->epoch < epochs; ++s_->epoch) {
+    check_interrupt();
+    const uint64_t base = Rng::derive(cfg["seed"], joint ? 30 : 20) + uint64_t(s_->epoch) * episodes;
+    std::vector<Episode> eps =
+        run_volley_episodes(*h_, base, episodes, joint ? VolleyMode::joint : VolleyMode::collect, vp);
+    check_interrupt();
+    Rng rng(s_->rng);
+    PpoStats st = ppo_update(*h_, eps, ppo, rng);
+    s_->rng = rng.state();
+    std::map<std::string, double> m;
+    std::vector<uint32_t> option_steps(h_->option_count(), 0);
+    double ret = 0, len = 0, succ = 0;
+    std::vector<double> msum(h_->metric_names().size(), 0.0);
+    for (const auto& e : eps) {
+      ret += e.ret;
+      len += e.length;
+      s_->env_steps += e.length;
+      for (size_t i = 0; i < msum.size(); ++i) msum[i] += e.metrics[i];
+      for (size_t k = 0; k < option_steps.size(); ++k) option_steps[k] += e.option_steps[k];
+      if (sm >= 0) succ += e.metrics[sm];
+    }
+    s_->episodes += eps.size();
+    if (joint) {
+      double cl = 0;
+      uint32_t nu = 0;
+      for (uint32_t k = 0; k < h_->option_count(); ++k) {
+        uint32_t n = option_steps[k] * sc["updates_per_step"].get<uint32_t>();
+        if (!n) continue;
+        hlr_policy_stats ps = h_->master().options[k]->update(n);
+        if (ps.updates) cl += ps.critic_loss, ++nu;
+      }
+      if (nu) m["critic_loss"] = cl / nu;
+    }
+    const double n = std::max<size_t>(eps.size(), 1);
+    m["mean_return"] = ret / n;
+    m["mean_length"] = len / n;
+    m["success"] = succ / n;
+    for (size_t i = 0; i < msum.size(); ++i) m["m_" + h_->metric_names()[i]] = msum[i] / n;
+    m["policy_loss"] = st.policy_loss;
+    m["value_loss"] = st.value_loss;
+    m["entropy"] = st.entropy;
+    m["approx_kl"] = st.approx_kl;
+    hlr_planner_schedule sched = h_->master().planner->schedule(HLR_SCHEDULE_EPOCH, succ / n >= threshold);
+    m["temperature"] = sched.temperature;
+    h_->sync_replicas(joint);
+    add_row(stage, s_->epoch + 1, m);
+    report(stage, s_->epoch + 1, epochs, m);
+    if (s_->epoch + 1 < epochs) {
+      ++s_->epoch;
+      save_checkpoint();
+      --s_->epoch;
+    }
+  }
+}
+
+// ------------------------------------------------------------------ the flat baseline
+
+void Trainer::train_flat() {
+  const auto& fc = opt_.config["flat"];
+  const uint64_t budget = fc["steps"], eval_every = fc["eval_every"];
+  const uint32_t ups = fc["updates_per_step"];
+  Worker& w = h_->master();
+  std::vector<double> obs(h_->obs_dim()), next(h_->obs_dim()), act(h_->act_dim());
+  const uint32_t chunks = static_cast<uint32_t>((budget + eval_every - 1) / eval_every);
+  while (s_->env_steps < budget) {
+    const uint64_t chunk_end = std::min<uint64_t>(budget, s_->env_steps + eval_every);
+    while (s_->env_steps < chunk_end) {
+      check_interrupt();
+      w.env->reset(Rng::derive(opt_.config["seed"], 40) + s_->episodes, obs.data());
+      flat_->episode_start();
+      ++s_->episodes;
+      for (;;) {
+        flat_->act(1, obs.data(), true, act.data());
+        hlr_step_result r = w.env->step(act.data(), next.data());
+        flat_->observe(obs.data(), act.data(), r.reward, next.data(), r.terminated);
+        flat_->update(ups);
+        ++s_->env_steps;
+        if (r.terminated || r.truncated) break;
+        std::swap(obs, next);
+      }
+    }
+    EvalReport e = evaluate_flat(opt_.config["pretrain"]["eval_episodes"]);
+    std::map<std::string, double> m{{"mean_return", e.ret.mean}, {"mean_length", e.length.mean}};
+    for (const auto& [k, v] : e.metrics) m["m_" + k] = v.mean;
+    if (h_->success_metric() >= 0) m["success"] = e.metrics[h_->metric_names()[h_->success_metric()]].mean;
+    ++s_->epoch;
+    add_row("flat", s_->epoch, m);
+    report("flat", s_->epoch, chunks, m);
+    if (s_->env_steps < budget) save_checkpoint();
+  }
+}
+
+EvalReport Trainer::evaluate_flat(uint32_t episodes) {
+  Worker& w = h_->master();
+  std::vector<double> obs(h_->obs_dim()), act(h_->act_dim()), m(h_->metric_names().size());
+  std::vector<double> rets, lens;
+  std::vector<std::vector<double>> per(m.size());
+  double t0 = now_seconds();
+  uint64_t steps = 0;
+  for (uint32_t e = 0; e < episodes; ++e) {
+    w.env->reset(Rng::derive(opt_.config["seed"], 999) + e, obs.data());
+    double ret = 0;
+    uint32_t len = 0;
+    for (;;) {
+      flat_->act(1, obs.data(), false, act.data());
+      hlr_step_result r = w.env->step(act.data(), obs.data());
+      ret += r.reward;
+      ++len;
+      if (r.terminated || r.truncated) break;
+    }
+    w.env->metrics(m.data());
+    for (size_t i = 0; i < m.size(); ++i) per[i].push_back(m[i]);
+    rets.push_back(ret);
+    lens.push_back(len);
+    steps += len;
+  }
+  EvalReport rep;
+  rep.episodes = episodes;
+  rep.ret = summarise(rets);
+  rep.length = summarise(lens);
+  for (size_t i = 0; i < m.size(); ++i) rep.metrics[h_->metric_names()[i]] = summarise(per[i]);
+  rep.seconds = now_seconds() - t0;
+  rep.steps_per_second = rep.seconds > 0 ? steps / rep.seconds : 0;
+  rep.option_share["flat"] = 1.0;
+  return rep;
+}
+
+// ------------------------------------------------------------------ evaluation
+
+EvalReport Trainer::evaluate(uint32_t episodes) {
+  if (flat_) return evaluate_flat(episodes);
+  VolleyParams vp;
+  vp.volley = opt_.config["volley"];
+  double t0 = now_seconds();
+  std::vector<Episode> eps = run_volley_episodes(*h_, Rng::derive(opt_.config["seed"], 999), episodes, VolleyMode::evaluate, vp);
+  EvalReport rep;
+  rep.episodes = episodes;
+  std::vector<double> rets, lens;
+  std::vector<std::vector<double>> per(h_->metric_names().size());
+  std::vector<double> share(h_->option_count(), 0.0);
+  uint64_t steps = 0;
+  for (const auto& e : eps) {
+    rets.push_back(e.ret);
+    lens.push_back(e.length);
+    steps += e.length;
+    for (size_t i = 0; i < per.size(); ++i) per[i].push_back(e.metrics[i]);
+    for (size_t k = 0; k < share.size(); ++k) share[k] += e.option_steps[k];
+  }
+  rep.ret = summarise(rets);
+  rep.length = summarise(lens);
+  for (size_t i = 0; i < per.size(); ++i) rep.metrics[h_->metric_names()[i]] = summarise(per[i]);
+  for (size_t k = 0; k < share.size(); ++k) rep.option_share[h_->option_names()[k]] = steps ? share[k] / steps : 0.0;
+  rep.seconds = now_seconds() - t0;
+  rep.steps_per_second = rep.seconds > 0 ? steps / rep.seconds : 0;
+  return rep;
+}
+
+EvalReport Trainer::run() {
+  if (opt_.flat) {
+    if (s_->stage == "flat") train_flat();
+  } else {
+    if (s_->stage == "pretrain") {
+      if (s_->skill == 0 && s_->skill_steps == 0 && s_->epoch == 0) save_checkpoint();
+      pretrain();
+      s_->stage = opt_.pretrain_only ? "pretrained" : "planner";
+      s_->epoch = 0;
+      save_checkpoint();
+    }
+    if (opt_.pretrain_only) return EvalReport{};
+    if (s_->stage == "pretrained") s_->stage = "planner";
+    if (s_->stage == "planner") {
+      train_planner(false);
+      s_->stage = opt_.no_joint ? "done" : "joint";
+      s_->epoch = 0;
+      save_checkpoint();
+    }
+    if (s_->stage == "joint") {
+      if (opt_.no_joint) {
+        s_->stage = "done";
+      } else {
+        train_planner(true);
+        s_->stage = "done";
+        s_->epoch = 0;
+      }
+    }
+  }
+  s_->stage = "done";
+  save_checkpoint();
+  EvalReport rep = evaluate(opt_.config["eval"]["episodes"]);
+  write_file_atomic(opt_.out_dir + "/eval.json", rep.to_json().dump(2) + "\n");
+  return rep;
+}
+
+// ------------------------------------------------------------------ checkpoints
+
+void Trainer::save_checkpoint() {
+  sdk::Writer w;
+  w.put(kStateMagic);
+  w.put(kStateVersion);
+  w.put_string(opt_.config.dump());
+  w.put_string(s_->stage);
+  w.put(s_->epoch);
+  w.put(s_->skill);
+  w.put(s_->skill_steps);
+  w.put(s_->env_steps);
+  w.put(s_->episodes);
+  w.put(s_->rng);
+  w.put<uint64_t>(s_->rows.size());
+  for (const auto& r : s_->rows) w.put_string(r);
+  w.put<uint8_t>(flat_ ? 1 : 0);
+  if (flat_) {
+    w.put_vector(flat_->save(HLR_POLICY_SAVE_REPLAY));
+  } else {
+    h_->critic.save(w);
+    h_->critic_opt.save(w);
+    h_->planner_opt.save(w);
+    w.put_vector(h_->master().planner->save());
+  }
+  w.put<uint32_t>(h_->option_count());
+  for (auto& o : h_->master().options) w.put_vector(o->save(HLR_POLICY_SAVE_REPLAY));
+  std::vector<uint8_t> file = seal_checkpoint(w.bytes);
+  write_file_atomic(opt_.out_dir + "/checkpoint.bin", file.data(), file.size());
+}
+
+void Trainer::load_checkpoint(const std::string& path) {
+  std::vector<uint8_t> payload = open_checkpoint(read_file(path), path);
+  try {
+    sdk::Reader r(payload.data(), payload.size(), path);
+    r.expect_magic(kStateMagic, kStateVersion);
+    std::string saved_config = r.get_string();
+    // The worker count does not change results (rollouts are seeded per episode), so it may differ.
+    nlohmann::json a = nlohmann::json::parse(saved_config), b = opt_.config;
+    a.erase("workers");
+    b.erase("workers");
+    if (a != b)
+      throw Error(path + ": the checkpoint was written with a different config (see " + opt_.out_dir + "/config.json)");
+    State s;
+    s.stage = r.get_string();
+    s.epoch = r.get<uint32_t>();
+    s.skill = r.get<uint32_t>();
+    s.skill_steps = r.get<uint64_t>();
+    s.env_steps = r.get<uint64_t>();
+    s.episodes = r.get<uint64_t>();
+    s.rng = r.get<uint64_t>();
+    uint64_t rows = r.get<uint64_t>();
+    for (uint64_t i = 0; i < rows; ++i) s.rows.push_back(r.get_string());
+    bool flat = r.get<uint8_t>() != 0;
+    if (flat != static_cast<bool>(flat_)) throw Error(path + ": checkpoint is " + (flat ? "" : "not ") + "a flat-baseline run");
+    if (flat) {
+      flat_->load(r.get_vector<uint8_t>());
+    } else {
+      h_->critic.load(r, "critic");
+      h_->critic_opt.load(r, "critic optimiser");
+      h_->planner_opt.load(r, "planner optimiser");
+      h_->master().planner->load(r.get_vector<uint8_t>());
+    }
+    uint32_t n = r.get<uint32_t>();
+    if (n != h_->option_count()) throw Error(path + ": checkpoint has " + std::to_string(n) + " options, the environment has " +
+                                             std::to_string(h_->option_count()));
+    for (auto& o : h_->master().options) o->load(r.get_vector<uint8_t>());
+    r.expect_end();
+    *s_ = std::move(s);
+  } catch (const sdk::Error& e) {
+    throw Error(e.what());
+  }
+  h_->sync_replicas(true);
+}
+
+std::unique_ptr<Trainer> Trainer::open_run(const Registry& registry, const std::string& run_dir, int workers) {
+  std::vector<uint8_t> text = read_file(run_dir + "/config.json");
+  TrainOptions o;
+  try {
+    o.config = nlohmann::json::parse(text.begin(), text.end());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(run_dir + "/config.json: " + e.what());
+  }
+  // Load without re-running anything; the stored config must match the checkpoint's, so the
+  // worker count is applied after the load.
+  o.out_dir = run_dir;
+  o.resume = true;
+  std::vector<uint8_t> ck = open_checkpoint(read_file(run_dir + "/checkpoint.bin"), run_dir + "/checkpoint.bin");
+  sdk::Reader r(ck.data(), ck.size(), run_dir);
+  r.expect_magic(kStateMagic, kStateVersion);
+  r.get_string();
+  r.get_string();
+  r.get<uint32_t>();
+  r.get<uint32_t>();
+  r.get<uint64_t>();
+  r.get<uint64_t>();
+  r.get<uint64_t>();
+  r.get<uint64_t>();
+  uint64_t rows = r.get<uint64_t>();
+  for (uint64_t i = 0; i < rows; ++i) r.get_string();
+  o.flat = r.get<uint8_t>() != 0;
+  if (workers > 0) o.config["workers"] = workers;
+  return std::make_unique<Trainer>(registry, o);
+}
+
+}  // namespace hilorl
