@@ -40,6 +40,11 @@ struct Error : std::runtime_error {
 inline void require(bool ok, hlr_status status, const std::string& what) {
   if (!ok) throw Error(status, what);
 }
+// For literals: builds no std::string unless the check fails (the step / act paths must not
+// allocate).
+inline void require(bool ok, hlr_status status, const char* what) {
+  if (!ok) throw Error(status, what);
+}
 
 // Levenshtein distance, for "did you mean" suggestions.
 inline size_t edit_distance(const std::string& a, const std::string& b) {
@@ -422,15 +427,15 @@ struct EnvAdapter : detail::Instance<T> {
       require(a->running, HLR_ERR_STATE, "step called before reset or after the episode ended");
       const Box& box = a->spec.action;
       for (uint32_t i = 0; i < box.dim(); ++i) {
-        require(std::isfinite(action[i]), HLR_ERR_NUMERIC,
-                "action[" + std::to_string(i) + "] (" + box.names[i] + ") is not finite");
+        if (!std::isfinite(action[i]))
+          throw Error(HLR_ERR_NUMERIC, "action[" + std::to_string(i) + "] (" + box.names[i] + ") is not finite");
         a->clipped[i] = std::clamp(action[i], box.low[i], box.high[i]);
       }
       StepResult r = inst.impl->step(a->clipped.data(), obs);
       inst.impl->elapsed_++;
       a->check_obs(obs, "step");
-      require(std::isfinite(r.reward), HLR_ERR_NUMERIC,
-              "reward is not finite at step " + std::to_string(inst.impl->elapsed_));
+      if (!std::isfinite(r.reward))
+        throw Error(HLR_ERR_NUMERIC, "reward is not finite at step " + std::to_string(inst.impl->elapsed_));
       if (a->spec.max_episode_steps && inst.impl->elapsed_ >= a->spec.max_episode_steps && !r.terminated)
         r.truncated = true;
       out->reward = r.reward;
@@ -449,8 +454,8 @@ struct EnvAdapter : detail::Instance<T> {
     return detail::guard<T>(s, "skill_status", [&](auto& inst) {
       auto* a = static_cast<EnvAdapter*>(s);
       require(reward && done, HLR_ERR_INVALID_ARGUMENT, "NULL argument");
-      require(skill < a->spec.skills.size(), HLR_ERR_INVALID_ARGUMENT,
-              "skill " + std::to_string(skill) + " out of range");
+      if (skill >= a->spec.skills.size())
+        throw Error(HLR_ERR_INVALID_ARGUMENT, "skill " + std::to_string(skill) + " out of range");
       inst.impl->skill_status(skill, reward, done);
     });
   }
