@@ -10,5 +10,5 @@ hilorl_add_plugin(hilorl_planner_dlm SOURCES plugin.cpp LIBRARIES hilorl_dlm_mod
 
 if(HILORL_BUILD_BENCHMARKS)
   add_executable(bench_planner_dlm bench_dlm.cpp)
-  target_link_libraries(bench_planner_dlm PRIVATE hilorl_dlm_model benchmark::benchmark)
+  target_link_libraries(bench_planner_dlm PRIVATE hilorl_dlm_model hilorl::nn benchmark::benchmark)
 endif()

@@ -7,9 +7,10 @@
 // quarters of K are AND (a0 a1), OR (a0 + a1 - a0 a1), AND-NOT, OR-NOT (the same on 1 - x~).
 //
 // Speed: the Gumbel factor enters the softmax multiplicatively,
-//   exp((theta + sigma G) / tau) = exp(theta / tau) * E^(-sigma / tau),  E = -log U ~ Exp(1),
+//   exp((theta + sigma G) / tau) = exp(theta / tau) * exp(sigma G / tau),  G = -log(-log U),
 // so exp(theta / tau) is computed once per forward (shared by the batch) and each sample only
-// needs E^(-sigma / tau), drawn in single precision from a counter-based hash (vectorised) and
+// needs exp(sigma G / tau) (scaled by its row maximum), drawn in single precision from a
+// counter-based hash (vectorised) and
 // regenerated bit-identically in backward instead of being stored (a sample would need 147 KB
 // at C = 88, D = 7).
 #include "dlm_model.hpp"
@@ -62,15 +63,18 @@ inline float fast_log(float x) {
 }
 
 inline float fast_exp(float x) {
-  x = x < -87.0f ? -87.0f : x;
+  const bool tiny = x < -87.0f;  // below float's normal range: 0
+  x = tiny ? -87.0f : x;
   x = x > 88.0f ? 88.0f : x;
   // Round to nearest with the 1.5 * 2^23 trick (branch-free, vectorises).
   const float n = (x * 1.44269504f + 12582912.0f) - 12582912.0f;
   const float r = x - n * 0.693359375f + n * 2.12194440e-4f;
   const float p =
       1.0f + r * (1.0f + r * (0.5f + r * (1.0f / 6 + r * (1.0f / 24 + r * (1.0f / 120 + r * (1.0f / 720))))));
-  return p * std::bit_cast<float>(static_cast<uint32_t>(static_cast<int>(n) + 127) << 23);
+  return tiny ? 0.0f : p * std::bit_cast<float>(static_cast<uint32_t>(static_cast<int>(n) + 127) << 23);
 }
+
+constexpr uint32_t kDropped = 0xF149F2CAu;  // the float -1e30: marks a dropped entry
 
 inline bool and_quarter(uint32_t k, uint32_t K) {
   const uint32_t q = k / (K / 4);
@@ -183,6 +187,7 @@ void Model::reshape(const Shape& s) {
   f_.assign(static_cast<size_t>(2) * K * max_row_, 1.0f);
   const size_t g = std::max<size_t>(head_in_, max_row_) + 1;
   neg_.assign(max_row_, 0.0);
+  ones_.assign(max_row_, 1.0);
   g_.assign(g, 0.0);
   gin_.assign(g, 0.0);
   train_batch_ = 0;
@@ -241,14 +246,43 @@ void Model::noise_factors(uint32_t layer, uint32_t sample, float* __restrict f) 
     }
     return;
   }
+  // For a = sigma / tau <= kMaxFactorised, g = a G lies in [-2.8 a, 16.7 a] (G from a 24-bit
+  // uniform), so f = exp(g) fits float's range and e * f is exact in double: one pass.
+  if (!wide_noise()) {
+#pragma omp simd
+    for (uint32_t i = 0; i < n; ++i) {
+      // Two hash rounds: the first decides dropout, the second gives the uniform.
+      const uint32_t g = mix32(i * 0x9E3779B9u + k1), h = mix32(g ^ k2);
+      const float u = (static_cast<float>(h >> 8) + 0.5f) * 5.9604645e-8f;  // (0, 1)
+      const float v = fast_exp(-a * fast_log(-fast_log(u)));
+      // Bitwise select (GCC turns a ?: around this into a branch and gives up vectorising).
+      const uint32_t keep = 0u - static_cast<uint32_t>((g >> 8) >= drop);
+      f[i] = std::bit_cast<float>(std::bit_cast<uint32_t>(v) & keep);
+    }
+    return;
+  }
+  // Wide noise: the whole exponent (theta - max theta) / tau + a G per entry, minus its row
+  // maximum, then exp (e is read as 1); -1e30 marks dropped entries until the exp.
 #pragma omp simd
   for (uint32_t i = 0; i < n; ++i) {
-    // Two hash rounds: the first decides dropout, the second gives the uniform.
     const uint32_t g = mix32(i * 0x9E3779B9u + k1), h = mix32(g ^ k2);
-    const float u = (static_cast<float>(h >> 8) + 0.5f) * 5.9604645e-8f;  // (0, 1)
-    const float E = -fast_log(u);
-    const float v = fast_exp(-a * fast_log(E));
-    f[i] = (g >> 8) < drop ? 0.0f : v;
+    const float u = (static_cast<float>(h >> 8) + 0.5f) * 5.9604645e-8f;
+    const float v = -a * fast_log(-fast_log(u));
+    const uint32_t keep = 0u - static_cast<uint32_t>((g >> 8) >= drop);
+    f[i] = std::bit_cast<float>((std::bit_cast<uint32_t>(v) & keep) | (kDropped & ~keep));
+  }
+  const uint32_t P = cin_[layer] + 1;
+  const double* th = params_.data() + theta_off_[layer];
+  const float inv_tau = static_cast<float>(1.0 / nz.temperature);
+  for (uint32_t r = 0; r < 2 * shape_.width; ++r) {
+    float* fr = f + static_cast<size_t>(r) * P;
+    const double* tr = th + static_cast<size_t>(r) * P;
+    const float tm = static_cast<float>(row_max(tr, P));
+    for (uint32_t p = 0; p < P; ++p)
+      if (fr[p] > -1e29f) fr[p] += (static_cast<float>(tr[p]) - tm) * inv_tau;
+    float m = fr[0];
+    for (uint32_t p = 1; p < P; ++p) m = fr[p] > m ? fr[p] : m;
+    for (uint32_t p = 0; p < P; ++p) fr[p] = fr[p] < -1e29f ? 0.0f : fast_exp(fr[p] - m);
   }
 }
 
@@ -282,8 +316,9 @@ void Model::forward_train(uint32_t batch, const double* x, uint64_t seed, const 
       double* a = atoms + atom_off_[l];
       double* S = norm + atom_off_[l];
       const double* e = expt_.data() + theta_off_[l];
+      const bool whole = wide_noise();
       for (uint32_t r = 0; r < 2 * K; ++r)
-        soft_atom(e + static_cast<size_t>(r) * P, f + static_cast<size_t>(r) * P,
+        soft_atom(whole ? ones_.data() : e + static_cast<size_t>(r) * P, f + static_cast<size_t>(r) * P,
                   negated_atom(r, K) ? neg_.data() : xt, P, S + r, a + r);
       double* out = act + act_off_[l + 1];
       for (uint32_t k = 0; k < K; ++k) out[k] = combine(and_quarter(k, K), a[2 * k], a[2 * k + 1]);
@@ -354,8 +389,10 @@ void Model::backward(const double* dlogits, double* dx) {
           const bool fallback = S[r] < 0;
           const double s = std::fabs(S[r]);
           // dL/dtheta_p = (g / tau) w_p (y_p - a);  dL/dx_p = +-g w_p;  w_p = v_p / S.
-          const double c1 = gj[j] / (tau * s), c2 = (neg ? -gj[j] : gj[j]) / s, aj = a[r];
-          const double* er = e + static_cast<size_t>(r) * P;
+          // (A fully dropped row under wide noise fell back to uniform weights: no theta term.)
+          const double c1 = fallback && wide_noise() ? 0.0 : gj[j] / (tau * s);
+          const double c2 = (neg ? -gj[j] : gj[j]) / s, aj = a[r];
+          const double* er = wide_noise() ? ones_.data() : e + static_cast<size_t>(r) * P;
           const float* fr = f + static_cast<size_t>(r) * P;
           double* dr = dth + static_cast<size_t>(r) * P;
           double* gi = gin_.data();

@@ -97,11 +97,13 @@ class Model {
   std::vector<double> act_, atoms_, norm_;  // per sample
   std::vector<double> expt_;                // exp((theta - row max) / tau), all layers
   std::vector<float> noise_cache_;          // per sample: the noise factors, laid out like theta
-  double noise_cache_bytes_ = 64.0 * 1024 * 1024;
+  double noise_cache_bytes_ = 256.0 * 1024 * 1024;
   bool cached_ = false;
   // Scratch.
   std::vector<float> f_;
-  std::vector<double> neg_, g_, gin_, soft_;
+  std::vector<double> neg_, g_, gin_, soft_, ones_;
+  static constexpr double kMaxFactorised = 4.0;
+  bool wide_noise() const { return train_noise_.sigma > kMaxFactorised * train_noise_.temperature; }
   std::vector<uint32_t> choice_;
   // Theta as of the last hard choices / soft weights (see theta_unchanged).
   std::vector<double> hard_theta_, soft_theta_;

@@ -20,6 +20,10 @@
 //   eval "hard"         evaluation model: "hard" (argmax circuit) or "soft" (softmax(theta/tau),
 //                       no noise).
 //   explain_max_channels 12  head inputs explain() may combine (2^n truth table).
+//   noise_cache_mb 256  keep a training forward's noise factors for backward up to this size
+//                       (4 bytes per theta entry per sample: 150 MB at batch 2048, C = 88,
+//                       D = 7, as much as PyTorch's noise tensors); above it backward
+//                       regenerates them (slower, no memory).
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -38,7 +42,7 @@ constexpr const char* kDefaults = R"({
   "depth": 3, "width": 32, "breadth": 3, "residual": false,
   "temperature": 1.0, "noise": 0.1, "dropout": 0.001,
   "temperature_decay": 0.995, "noise_decay": 0.98, "dropout_decay": 0.98,
-  "temperature_min": 0.45, "eval": "hard", "explain_max_channels": 12
+  "temperature_min": 0.45, "eval": "hard", "explain_max_channels": 12, "noise_cache_mb": 256
 })";
 constexpr uint32_t kMagic = 0x4D4C4448;  // "HDLM"
 constexpr uint32_t kVersion = 1;
@@ -81,6 +85,9 @@ class DlmPlanner final : public hilorl::sdk::Planner {
     soft_eval_ = ev == "soft";
     max_channels_ = cfg.get<uint32_t>("explain_max_channels");
     require(max_channels_ >= 1 && max_channels_ <= 20, HLR_ERR_INVALID_ARGUMENT, key("explain_max_channels") + " must be in 1 .. 20");
+    const double cache_mb = cfg.get<double>("noise_cache_mb");
+    require(cache_mb >= 0 && std::isfinite(cache_mb), HLR_ERR_INVALID_ARGUMENT, key("noise_cache_mb") + " must be >= 0");
+    cache_bytes_ = cache_mb * 1024 * 1024;
     reset_schedule();
   }
 
@@ -88,6 +95,7 @@ class DlmPlanner final : public hilorl::sdk::Planner {
     shape_.inputs = inputs;
     shape_.options = options;
     model_.reshape(shape_);
+    model_.set_noise_cache(cache_bytes_);
     model_.init(seed);
     bound_ = true;
   }
@@ -197,6 +205,7 @@ class DlmPlanner final : public hilorl::sdk::Planner {
     if (!(tau > 0) || !(sigma >= 0) || !(drop >= 0 && drop < 1)) r.fail("schedule values out of range");
     hilorl::dlm::Model m;
     m.reshape(s);
+    m.set_noise_cache(cache_bytes_);
     const uint64_t count = r.get<uint64_t>();
     if (count != m.param_count()) r.fail("parameter count " + std::to_string(count) + " does not match the shape (" + std::to_string(m.param_count()) + ")");
     for (uint64_t i = 0; i < count; ++i) {
@@ -228,7 +237,7 @@ class DlmPlanner final : public hilorl::sdk::Planner {
   hilorl::dlm::Model model_;
   bool bound_ = false, soft_eval_ = false, annealing_ = false;
   double tau0_, sigma0_, drop0_, tau_decay_, sigma_decay_, drop_decay_, tau_min_;
-  double tau_ = 1, sigma_ = 0, drop_ = 0;
+  double tau_ = 1, sigma_ = 0, drop_ = 0, cache_bytes_ = 0;
   uint32_t restarts_ = 0, max_channels_ = 12;
 };
 

@@ -146,6 +146,33 @@ TEST(DlmModel, NoiseChangesWithSeedAndIsReproducible) {
   EXPECT_NE(a[0], a[3]);
 }
 
+// The Gumbel-max property checks the noise sampler: with sigma = 1 and a small temperature the
+// selection is one-hot on argmax(theta + G), which picks input q with probability softmax(theta)_q.
+TEST(DlmModel, GumbelNoiseSamplesTheSoftmax) {
+  Model m;
+  m.reshape({3, 1, 1, 4, false});
+  double* th = m.params();
+  for (size_t i = 0; i < m.head_offset(); ++i) th[i] = -30;
+  th[0] = 1, th[1] = 0, th[2] = -1;  // atom 0 of predicate 0 (AND) over x0, x1, x2, TRUE
+  th[4 + 3] = 30;                    // atom 1 = TRUE, so the predicate is atom 0
+  double* W = m.params() + m.head_offset();
+  W[0] = 1;  // logit = predicate 0
+  const uint32_t N = 20000;
+  std::vector<double> x(N * 3, 0.0), y(N);
+  for (uint32_t b = 0; b < N; ++b) x[b * 3] = 1;  // the atom is 1 iff it chose x0
+  m.forward_train(N, x.data(), 17, {0.02, 1.0, 0.0}, y.data());
+  double mean = 0;
+  for (double v : y) mean += v / N;
+  const double want = std::exp(1.0) / (std::exp(1.0) + 1 + std::exp(-1.0) + std::exp(-30.0));
+  EXPECT_NEAR(mean, want, 0.012);  // ~3.5 standard errors
+  // Dropout p removes an entry: P(choose x0) becomes a mixture; at p = 0.5 it must drop well
+  // below the no-dropout value.
+  m.forward_train(N, x.data(), 18, {0.02, 1.0, 0.5}, y.data());
+  double dropped = 0;
+  for (double v : y) dropped += v / N;
+  EXPECT_LT(dropped, want - 0.1);
+}
+
 // Evaluation reuses its argmax / softmax tables only while theta is unchanged: a parameter
 // write between calls (an optimiser step) must show in the next forward.
 TEST(DlmModel, EvaluationTablesFollowParameterWrites) {
