@@ -2,6 +2,9 @@
 // plugin's default, and the collision culling variants. Run pinned: taskset -c 0 bench_highway
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <vector>
+
 #include "highway_sim.hpp"
 
 namespace {
@@ -65,6 +68,27 @@ void BM_HighwayV0_Profiled(benchmark::State& s) { run(s, highway_v0(highway::Cul
 void BM_Default_Sweep(benchmark::State& s) { run(s, plugin_default(highway::Culling::Sweep), false); }
 void BM_Default_FclBroadphase(benchmark::State& s) { run(s, plugin_default(highway::Culling::FclBroadphase), false); }
 
+// The culling stage alone, on a mid-episode highway-v0 snapshot (51 cars).
+void cull(benchmark::State& state, highway::Culling kind) {
+  highway::Sim sim(highway_v0(highway::Culling::Sweep));
+  sim.reset(3);
+  for (int t = 0; t < 10; ++t) sim.step(0, 0);
+  std::vector<int32_t> order(sim.vehicles().size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int32_t>(i);
+  std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) { return sim.vehicles()[a].x < sim.vehicles()[b].x; });
+  highway::Culler culler(kind);
+  std::vector<std::pair<int32_t, int32_t>> pairs;
+  pairs.reserve(4096);
+  for (auto _ : state) {
+    culler.candidates(sim.vehicles(), order, 1.0 / 15, pairs);
+    benchmark::DoNotOptimize(pairs.data());
+  }
+  state.counters["pairs"] = static_cast<double>(pairs.size());
+}
+void BM_Cull_Sweep(benchmark::State& s) { cull(s, highway::Culling::Sweep); }
+void BM_Cull_FclBroadphase(benchmark::State& s) { cull(s, highway::Culling::FclBroadphase); }
+void BM_Cull_AllPairs(benchmark::State& s) { cull(s, highway::Culling::AllPairs); }
+
 void BM_Reset(benchmark::State& state) {
   highway::Sim sim(highway_v0(highway::Culling::Sweep));
   uint64_t seed = 0;
@@ -79,6 +103,9 @@ BENCHMARK(BM_HighwayV0_AllPairs)->MinTime(2.0);
 BENCHMARK(BM_HighwayV0_Profiled)->MinTime(2.0);
 BENCHMARK(BM_Default_Sweep)->MinTime(2.0);
 BENCHMARK(BM_Default_FclBroadphase)->MinTime(2.0);
+BENCHMARK(BM_Cull_Sweep);
+BENCHMARK(BM_Cull_FclBroadphase);
+BENCHMARK(BM_Cull_AllPairs);
 BENCHMARK(BM_Reset);
 
 BENCHMARK_MAIN();
