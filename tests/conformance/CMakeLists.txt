@@ -1,0 +1,73 @@
+# The conformance kit's own tests: deliberately broken plugins (each must be caught by the right
+# check, with a non-zero exit code, and the kit must survive it), correct controls (must pass),
+# and the kit run over every plugin the project ships (globbed at test time).
+set(_kit $<TARGET_FILE:hilorl-conformance>)
+set(_dir "${CMAKE_BINARY_DIR}/conformance-plugins")
+set(_expect "${CMAKE_CURRENT_SOURCE_DIR}/expect.sh")
+
+# A broken plugin: built like a shipped one (one exported symbol) but outside the plugin folder.
+function(_conformance_plugin name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEFINES" ${ARGN})
+  hilorl_add_plugin(conf_${name} SOURCES ${ARG_SOURCES} NO_INSTALL)
+  set_target_properties(conf_${name} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${_dir}" OUTPUT_NAME "${name}")
+  target_compile_definitions(conf_${name} PRIVATE ${ARG_DEFINES})
+  target_link_libraries(conf_${name} PRIVATE m)
+  add_dependencies(hilorl-conformance-test-plugins conf_${name})
+endfunction()
+add_custom_target(hilorl-conformance-test-plugins ALL)
+
+# One C environment, one defect per build.
+_conformance_plugin(env_ok SOURCES plugins/broken_env.c)
+foreach(_d NAN_OBS NONDET_RESET CRASH_STEP HANG_STEP ACCEPTS_NAN NO_CLIP SHARED_STATE BAD_RESTORE NO_TRUNCATE OBS_BOUNDS)
+  string(TOLOWER "${_d}" _n)
+  _conformance_plugin(env_${_n} SOURCES plugins/broken_env.c DEFINES BROKEN_${_d})
+endforeach()
+# Model components (C++ helper), one defect per build.
+foreach(_d MODELS_OK PRED_RANGE PRED_BATCH POLICY_BAD_BLOB POLICY_BOUNDS PLANNER_WRONG_GRAD PLANNER_NO_ACCUM)
+  string(TOLOWER "${_d}" _n)
+  _conformance_plugin(${_n} SOURCES plugins/broken_models.cpp DEFINES ${_d})
+endforeach()
+_conformance_plugin(wrong_abi SOURCES plugins/wrong_abi.c)
+# Leaks symbols: a plain module without hidden visibility or the version script.
+add_library(conf_extra_exports MODULE plugins/extra_exports.c)
+target_link_libraries(conf_extra_exports PRIVATE hilorl::abi)
+set_target_properties(conf_extra_exports PROPERTIES PREFIX "" OUTPUT_NAME extra_exports LIBRARY_OUTPUT_DIRECTORY "${_dir}")
+add_dependencies(hilorl-conformance-test-plugins conf_extra_exports)
+
+# expect.sh KIT PLUGIN CHECK STATUS [kit args]: the kit reports STATUS for CHECK and exits non-zero
+# (CHECK "-" and STATUS "pass": every check passes, warns or skips and the exit code is 0).
+function(conformance_expect name plugin check status)
+  add_test(NAME conformance_${name} COMMAND sh ${_expect} ${_kit} "${_dir}/${plugin}.so" ${check} ${status} ${ARGN})
+  set_tests_properties(conformance_${name} PROPERTIES LABELS conformance TIMEOUT 120)
+endfunction()
+
+conformance_expect(control_env env_ok - pass)
+conformance_expect(control_models models_ok - pass)
+conformance_expect(wrong_abi_major wrong_abi library.abi fail)
+conformance_expect(extra_exports extra_exports library.exports fail)
+conformance_expect(nan_observation env_nan_obs env.values fail)
+conformance_expect(obs_out_of_bounds env_obs_bounds env.values fail)
+conformance_expect(nondeterministic_reset env_nondet_reset env.determinism fail)
+conformance_expect(crash_in_step env_crash_step env.values crash)
+conformance_expect(hang_in_step env_hang_step env.values timeout --timeout 1 --check env.spec --check env.values --check env.threads)
+conformance_expect(nan_action_accepted env_accepts_nan env.actions fail)
+conformance_expect(actions_not_clipped env_no_clip env.actions fail)
+conformance_expect(shared_state env_shared_state env.isolation fail)
+conformance_expect(bad_restore env_bad_restore env.save_restore fail)
+conformance_expect(no_truncation env_no_truncate env.episode fail)
+conformance_expect(predicates_out_of_range pred_range predicates.range fail)
+conformance_expect(predicates_batch_mismatch pred_batch predicates.batch fail)
+conformance_expect(policy_bad_blob_check policy_bad_blob policy.bad_blobs fail)
+conformance_expect(policy_out_of_bounds policy_bounds policy.bounds fail)
+conformance_expect(planner_wrong_gradient planner_wrong_grad planner.gradient fail)
+conformance_expect(planner_no_accumulation planner_no_accum planner.gradient fail)
+
+# The reports: JUnit XML and a replay line for a failing randomised check.
+add_test(NAME conformance_junit_report COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_reports.sh ${_kit} "${_dir}"
+  "${CMAKE_CURRENT_BINARY_DIR}/reports")
+set_tests_properties(conformance_junit_report PROPERTIES LABELS conformance TIMEOUT 120)
+
+# Every plugin the project ships (whatever is in the plugin folder when the test runs) passes.
+add_test(NAME conformance_shipped_plugins COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_shipped.sh ${_kit}
+  "${HILORL_PLUGIN_OUTPUT_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/shipped")
+set_tests_properties(conformance_shipped_plugins PROPERTIES LABELS conformance TIMEOUT 600)

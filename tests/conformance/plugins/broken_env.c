@@ -1,0 +1,233 @@
+/* env.point_broken: a small, correct environment written in plain C (no helper, so nothing
+ * enforces the contract for it), compiled once per BROKEN_* define into a plugin with exactly
+ * one defect. The kit must pass the unbroken build and catch each defect in the right check.
+ *
+ * The point (x, y) in [-1, 1]^2 moves by 0.1 * action per step; obs = (x, y, t / max_steps);
+ * reward = -|p|; no termination, truncated at max_steps; save / restore supported. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hilorl/abi.h"
+
+#define MAX_STEPS 20u
+#define MAGIC 0x50544231u /* "PTB1" */
+
+typedef struct point_state {
+  double x, y;
+  uint32_t t;
+  uint32_t running;
+} point_state;
+
+typedef struct point_env {
+  point_state s;
+  uint32_t resets;
+  char error[160];
+} point_env;
+
+#ifdef BROKEN_SHARED_STATE
+static point_state g_shared; /* the defect: every instance moves the same point */
+#define STATE(e) (g_shared)
+#else
+#define STATE(e) ((e)->s)
+#endif
+
+static const double obs_low[3] = {-1, -1, 0}, obs_high[3] = {1, 1, 1};
+static const double act_low[2] = {-1, -1}, act_high[2] = {1, 1};
+static const char* const obs_names[3] = {"x", "y", "t"};
+static const char* const act_names[2] = {"vx", "vy"};
+static const char* const metric_names[1] = {"success"};
+
+static uint64_t splitmix(uint64_t* s) {
+  uint64_t z = (*s += 0x9e3779b97f4a7c15ull);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+static double uniform(uint64_t* s, double lo, double hi) {
+  return lo + (hi - lo) * (double)(splitmix(s) >> 11) * (1.0 / 9007199254740992.0);
+}
+static double clamp(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
+
+static void write_obs(const point_state* s, double* obs) {
+  obs[0] = s->x;
+  obs[1] = s->y;
+#ifdef BROKEN_OBS_BOUNDS
+  obs[2] = (double)s->t; /* the defect: the step count instead of its fraction, outside [0, 1] */
+#else
+  obs[2] = (double)s->t / MAX_STEPS;
+#endif
+}
+
+static hlr_status set_error(point_env* e, hlr_status st, const char* msg) {
+  snprintf(e->error, sizeof e->error, "%s", msg);
+  return st;
+}
+
+static void pt_destroy(void* self) { free(self); }
+static const char* pt_last_error(void* self) { return ((point_env*)self)->error; }
+
+static hlr_status pt_get_spec(void* self, hlr_env_spec* out) {
+  (void)self;
+  hlr_env_spec s;
+  memset(&s, 0, sizeof s);
+  s.struct_size = sizeof s;
+  s.observation = (hlr_box){sizeof(hlr_box), 3, obs_low, obs_high, obs_names};
+  s.action = (hlr_box){sizeof(hlr_box), 2, act_low, act_high, act_names};
+  s.max_episode_steps = MAX_STEPS;
+  s.flags = HLR_ENV_CAN_SAVE;
+  s.metric_count = 1;
+  s.metric_names = metric_names;
+  s.success_metric = 0;
+  uint32_t n = out->struct_size && out->struct_size < sizeof s ? out->struct_size : (uint32_t)sizeof s;
+  memcpy(out, &s, n);
+  out->struct_size = n;
+  return HLR_OK;
+}
+
+static hlr_status pt_reset(void* self, uint64_t seed, double* obs) {
+  point_env* e = (point_env*)self;
+  uint64_t r = seed;
+  STATE(e).x = uniform(&r, -0.9, 0.9);
+  STATE(e).y = uniform(&r, -0.9, 0.9);
+#ifdef BROKEN_NONDET_RESET
+  STATE(e).x = clamp(STATE(e).x + 1e-3 * (double)e->resets, -1, 1); /* the defect: depends on history */
+#endif
+  e->resets++;
+  STATE(e).t = 0;
+  STATE(e).running = 1;
+  write_obs(&STATE(e), obs);
+  e->error[0] = '\0';
+  return HLR_OK;
+}
+
+static hlr_status pt_step(void* self, const double* action, double* obs, hlr_step_result* out) {
+  point_env* e = (point_env*)self;
+  point_state* s = &STATE(e);
+  if (!s->running) return set_error(e, HLR_ERR_STATE, "step: no episode is running (call reset)");
+#ifndef BROKEN_ACCEPTS_NAN
+  for (int i = 0; i < 2; ++i)
+    if (!isfinite(action[i])) return set_error(e, HLR_ERR_NUMERIC, "step: action is not finite");
+#endif
+#ifdef BROKEN_CRASH_STEP
+  if (s->t == 2) {
+    volatile int* volatile p = NULL;
+    *p = 1; /* the defect: a NULL dereference on the third step */
+  }
+#endif
+#ifdef BROKEN_HANG_STEP
+  if (s->t == 2) {
+    volatile unsigned long spin = 0;
+    for (;;) ++spin; /* the defect: never returns */
+  }
+#endif
+  double ax = action[0], ay = action[1];
+#ifndef BROKEN_NO_CLIP
+  ax = clamp(ax, act_low[0], act_high[0]);
+  ay = clamp(ay, act_low[1], act_high[1]);
+#endif
+  s->x = clamp(s->x + 0.1 * ax, -1, 1);
+  s->y = clamp(s->y + 0.1 * ay, -1, 1);
+#ifdef BROKEN_ACCEPTS_NAN
+  if (isnan(ax)) s->x = 0; /* NaN slips through clamp as the left value: the state changes */
+#endif
+  s->t++;
+  write_obs(s, obs);
+#ifdef BROKEN_NAN_OBS
+  if (s->t == 5) obs[1] = NAN; /* the defect: a NaN in the observation */
+#endif
+  out->reward = -sqrt(s->x * s->x + s->y * s->y);
+  out->terminated = 0;
+#ifdef BROKEN_NO_TRUNCATE
+  out->truncated = 0; /* the defect: the time limit is never signalled */
+#else
+  out->truncated = s->t >= MAX_STEPS ? 1u : 0u;
+#endif
+  if (out->truncated) s->running = 0;
+  e->error[0] = '\0';
+  return HLR_OK;
+}
+
+static hlr_status pt_metrics(void* self, double* out) {
+  (void)self;
+  out[0] = 0.0;
+  return HLR_OK;
+}
+static hlr_status pt_skill_reset(void* self, uint32_t skill, uint64_t seed, double* obs) {
+  (void)skill, (void)seed, (void)obs;
+  return set_error((point_env*)self, HLR_ERR_UNSUPPORTED, "this environment has no skills");
+}
+static hlr_status pt_skill_status(void* self, uint32_t skill, double* reward, uint32_t* done) {
+  (void)skill, (void)reward, (void)done;
+  return set_error((point_env*)self, HLR_ERR_UNSUPPORTED, "this environment has no skills");
+}
+
+/* Blob: magic, x, y, t, running. */
+#define BLOB_SIZE (4 + 8 + 8 + 4 + 4)
+static hlr_status pt_save(void* self, uint8_t* buf, uint64_t cap, uint64_t* size) {
+  point_env* e = (point_env*)self;
+  uint32_t magic = MAGIC;
+  if (size) *size = BLOB_SIZE;
+  if (!buf || cap < BLOB_SIZE) return set_error(e, HLR_ERR_BUFFER_TOO_SMALL, "save_state: buffer too small");
+  memcpy(buf, &magic, 4);
+  memcpy(buf + 4, &STATE(e).x, 8);
+  memcpy(buf + 12, &STATE(e).y, 8);
+  memcpy(buf + 20, &STATE(e).t, 4);
+  memcpy(buf + 24, &STATE(e).running, 4);
+  return HLR_OK;
+}
+static hlr_status pt_restore(void* self, const uint8_t* buf, uint64_t size) {
+  point_env* e = (point_env*)self;
+  uint32_t magic = 0;
+  if (!buf || size != BLOB_SIZE) return set_error(e, HLR_ERR_CORRUPT, "restore_state: wrong blob size");
+  memcpy(&magic, buf, 4);
+  if (magic != MAGIC) return set_error(e, HLR_ERR_CORRUPT, "restore_state: not a point state");
+  point_state s;
+  memcpy(&s.x, buf + 4, 8);
+  memcpy(&s.y, buf + 12, 8);
+  memcpy(&s.t, buf + 20, 4);
+  memcpy(&s.running, buf + 24, 4);
+  if (!isfinite(s.x) || !isfinite(s.y) || fabs(s.x) > 1 || fabs(s.y) > 1 || s.t > MAX_STEPS || s.running > 1)
+    return set_error(e, HLR_ERR_CORRUPT, "restore_state: values out of range");
+#ifdef BROKEN_BAD_RESTORE
+  s.t = STATE(e).t; /* the defect: the step counter is not restored */
+#endif
+  STATE(e) = s;
+  return HLR_OK;
+}
+static hlr_status pt_render(void* self, char* buf, uint64_t cap, uint64_t* size) {
+  (void)buf, (void)cap, (void)size;
+  return set_error((point_env*)self, HLR_ERR_UNSUPPORTED, "render is not supported");
+}
+
+static const hlr_env_api pt_api = {sizeof(hlr_env_api), pt_destroy,     pt_last_error,   pt_get_spec,
+                                   pt_reset,            pt_step,        pt_metrics,      pt_skill_reset,
+                                   pt_skill_status,     pt_save,        pt_restore,      pt_render};
+
+/* Accepts "{}" and the defaults only (the host resolves every config to the full defaults). */
+static hlr_status pt_create(const char* config, const hlr_host* host, void** self, char* error, uint32_t cap) {
+  (void)host;
+  *self = NULL;
+  const char* p = config ? config : "";
+  while (*p == ' ' || *p == '\n' || *p == '\t') ++p;
+  if (*p != '{') {
+    if (error && cap) snprintf(error, cap, "env.point_broken: config is not a JSON object");
+    return HLR_ERR_INVALID_ARGUMENT;
+  }
+  for (++p; *p == ' ' || *p == '\n' || *p == '\t'; ++p) {
+  }
+  if (*p != '}') {
+    if (error && cap) snprintf(error, cap, "env.point_broken: unknown config key in '%s' (no keys are accepted)", config);
+    return HLR_ERR_INVALID_ARGUMENT;
+  }
+  *self = calloc(1, sizeof(point_env));
+  return *self ? HLR_OK : HLR_ERR_INTERNAL;
+}
+
+static const hlr_component components[] = {{sizeof(hlr_component), HLR_KIND_ENV, "env.point_broken",
+                                            "A point in a box; built with one deliberate defect (or none).", "{}",
+                                            pt_create, &pt_api}};
+
+HLR_EXPORT const hlr_plugin hlr_plugin_entry = {sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "point-broken", "1.0.0",
+                                                NULL, NULL, 1, components};
