@@ -325,22 +325,45 @@ TEST(DlmPlanner, ExtractedFormulaIsFaithfulOnRandomCrispInputs) {
   }
 }
 
+// Residual heads read every earlier layer and the inputs: with C = 6, depth 2, width 4 the head
+// has 4 + 4 + 6 = 14 inputs, within explain_max_channels = 16, so the extraction is exact.
+TEST(DlmPlanner, ExtractedFormulaIsFaithfulWithResidualInputs) {
+  for (uint64_t seed : {1u, 2u, 3u, 4u}) {
+    Planner p(R"({"depth": 2, "width": 4, "residual": true, "explain_max_channels": 16})");
+    ASSERT_NE(p.self, nullptr) << p.error;
+    const uint32_t C = 6, n = 3;
+    ASSERT_EQ(api()->bind(p.self, C, n, seed), HLR_OK);
+    std::vector<double> x(64 * C), y(64 * n);
+    for (uint32_t a = 0; a < 64; ++a)
+      for (uint32_t i = 0; i < C; ++i) x[a * C + i] = (a >> i) & 1u;  // every crisp input
+    ASSERT_EQ(api()->forward(p.self, 64, x.data(), 0, 0, y.data()), HLR_OK);
+    for (uint32_t o = 0; o < n; ++o) {
+      auto [idx, text] = p.explain(o);
+      hilorl_test::Formula f(text);
+      for (uint32_t a = 0; a < 64; ++a)
+        ASSERT_EQ(f.eval(&x[a * C]), argmax(&y[a * n], n) == static_cast<int>(o)) << "seed " << seed << ": " << text;
+    }
+  }
+}
+
 // Supervised: 20 crisp inputs, target (p1 AND NOT p3) OR p5 -> option 1, else option 0. Cross
-// entropy through the head, Adam, the schedule annealing the temperature.
-TEST(DlmPlanner, LearnsAKnownRuleAndExtractsIt) {
-  Planner p(R"({"depth": 3, "width": 16})");
+// entropy through the head, Adam, and the planner's schedule: an epoch "succeeds" when the
+// (noisy, soft) training model is right on >= 98 % of its samples, after which the temperature
+// anneals (0.95 per epoch here, faster than the RL default) until the hard circuit is exact.
+void learn_rule(const char* config, uint64_t bind_seed, uint64_t data_seed) {
+  Planner p(config);
   ASSERT_NE(p.self, nullptr) << p.error;
   const uint32_t C = 20, n = 2, B = 128;
-  ASSERT_EQ(api()->bind(p.self, C, n, 5), HLR_OK);
+  ASSERT_EQ(api()->bind(p.self, C, n, bind_seed), HLR_OK);
   hlr_planner_params prm = p.params();
   std::vector<double> m1(prm.count, 0.0), m2(prm.count, 0.0);
   auto target = [](const double* x) { return (x[1] > 0.5 && x[3] < 0.5) || x[5] > 0.5; };
-  Rng r{42};
+  Rng r{data_seed};
   std::vector<double> logits(B * n), dl(B * n);
   const double lr = 0.03, b1 = 0.9, b2 = 0.999;
   int step = 0;
-  for (int epoch = 0; epoch < 60; ++epoch) {
-    uint32_t correct = 0;
+  for (int epoch = 0; epoch < 80; ++epoch) {
+    uint32_t train_correct = 0;
     for (int it = 0; it < 10; ++it, ++step) {
       std::vector<double> x = crisp(r, B * C);
       std::fill(prm.grads, prm.grads + prm.count, 0.0);
@@ -350,6 +373,7 @@ TEST(DlmPlanner, LearnsAKnownRuleAndExtractsIt) {
         const double mx = std::max(z[0], z[1]);
         const double e0 = std::exp(z[0] - mx), e1 = std::exp(z[1] - mx);
         const int t = target(&x[b * C]) ? 1 : 0;
+        train_correct += (z[1] > z[0]) == (t == 1);
         dl[b * n + 0] = (e0 / (e0 + e1) - (t == 0)) / B;
         dl[b * n + 1] = (e1 / (e0 + e1) - (t == 1)) / B;
       }
@@ -362,12 +386,12 @@ TEST(DlmPlanner, LearnsAKnownRuleAndExtractsIt) {
         prm.params[i] -= lr * mh / (std::sqrt(vh) + 1e-8);
       }
     }
-    // Hard accuracy on fresh data decides whether the epoch "succeeded" (DLM's schedule).
+    hlr_planner_schedule st{};
+    ASSERT_EQ(api()->schedule(p.self, HLR_SCHEDULE_EPOCH, train_correct >= 0.98 * 10 * B, &st), HLR_OK);
     std::vector<double> x = crisp(r, 512 * C), y(512 * n);
     ASSERT_EQ(api()->forward(p.self, 512, x.data(), 0, 0, y.data()), HLR_OK);
+    uint32_t correct = 0;
     for (uint32_t b = 0; b < 512; ++b) correct += argmax(&y[b * n], n) == (target(&x[b * C]) ? 1 : 0);
-    hlr_planner_schedule st{};
-    ASSERT_EQ(api()->schedule(p.self, HLR_SCHEDULE_EPOCH, correct > 500, &st), HLR_OK);
     if (correct == 512 && epoch > 10) break;
   }
   // Hard accuracy on all 2^6 combinations of p0..p5 with random other inputs.
@@ -390,7 +414,17 @@ TEST(DlmPlanner, LearnsAKnownRuleAndExtractsIt) {
     for (size_t j = 0; j < idx.size(); ++j) v[idx[j]] = (a >> j) & 1u;
     ASSERT_EQ(f.eval(v.data()), target(v.data())) << text;
   }
-  RecordProperty("formula", text);
+  testing::Test::RecordProperty("formula", text);
+}
+
+TEST(DlmPlanner, LearnsAKnownRuleAndExtractsIt) {
+  const char* cfg = R"({"temperature_decay": 0.95, "temperature_min": 0.2})";  // depth 3, width 32
+  learn_rule(cfg, 5, 42);
+  learn_rule(cfg, 6, 43);
+}
+
+TEST(DlmPlanner, LearnsTheRuleWithResidualInputs) {
+  learn_rule(R"({"depth": 2, "width": 16, "residual": true, "temperature_decay": 0.95, "temperature_min": 0.2})", 7, 44);
 }
 
 TEST(DlmPlanner, SaveLoadRoundTripAndCorruptBlobs) {
