@@ -26,6 +26,10 @@ std::unique_ptr<Environment> named_env(Context& ctx, EnvSource& src) {
   fail("--env " + ctx.opt.env + ": no such environment in the plugin or on the plugin search path");
 }
 
+// A batch and the same rows one at a time may round differently (matrix-matrix vs matrix-vector
+// kernels), so they are compared with a tight relative tolerance rather than bit for bit.
+bool close(double a, double b) { return std::fabs(a - b) <= 1e-9 * std::max({1.0, std::fabs(a), std::fabs(b)}); }
+
 // ------------------------------------------------------------------------------ predicates
 
 struct PredSetup {
@@ -196,7 +200,7 @@ void check_pred_batch(Context& ctx) {
   for (uint32_t k = 0; k < rows; ++k) {
     g->evaluate(1, obs.data() + size_t(k) * b.dim, one.data());
     for (uint32_t j = 0; j < n; ++j)
-      expect(one[j] == batch[size_t(k) * n + j], "row " + std::to_string(k) + ", predicate " + std::to_string(j) + ": " +
+      expect(close(one[j], batch[size_t(k) * n + j]), "row " + std::to_string(k) + ", predicate " + std::to_string(j) + ": " +
                                                      fmt(batch[size_t(k) * n + j]) + " in a batch of " + std::to_string(rows) +
                                                      " but " + fmt(one[j]) + " alone" + ctx.seed_note());
   }
@@ -273,13 +277,20 @@ void check_policy_determinism(Context& ctx) {
   auto a1 = actions(*p, s, obs, false), a2 = actions(*p, s, obs, false), a3 = actions(*q, s, obs, false);
   expect(same_bits(a1, a2), "act with exploration off gave different actions for the same observations" + ctx.seed_note());
   expect(same_bits(a1, a3), "two policies bound with the same seed act differently" + ctx.seed_note());
+  // Batch == per-sample, up to single-precision rounding (networks may compute in float).
   const size_t ad = s.act.low.size(), od = s.obs.low.size();
+  double worst = 0;
   for (size_t k = 0; k < 16; ++k) {
     std::vector<double> row(obs.begin() + k * od, obs.begin() + (k + 1) * od);
     auto one = actions(*p, s, row, false);
-    for (size_t j = 0; j < ad; ++j)
-      expect(one[j] == a1[k * ad + j], "row " + std::to_string(k) + ": the action alone differs from the action in a batch" + ctx.seed_note());
+    for (size_t j = 0; j < ad; ++j) {
+      double range = std::max(1e-12, s.act.high[j] - s.act.low[j]), d = std::fabs(one[j] - a1[k * ad + j]) / range;
+      worst = std::max(worst, d);
+      expect(d <= 1e-5, "row " + std::to_string(k) + ": action[" + std::to_string(j) + "] is " + fmt(one[j]) + " alone but " +
+                            fmt(a1[k * ad + j]) + " in a batch" + ctx.seed_note());
+    }
   }
+  if (worst > 0) ctx.note = "batch and per-sample actions differ by rounding only (up to " + fmt(worst) + " of the action range)";
   // After learning, still deterministic; and learning itself is seeded.
   Rng rp = ctx.rng("policy.determinism.train"), rq = rp;
   train(*p, s, rp, 200, 8);
@@ -477,7 +488,8 @@ void check_planner_logits(Context& ctx) {
     std::vector<double> row(preds.begin() + k * s.inputs, preds.begin() + (k + 1) * s.inputs);
     auto one = logits(*p, row, false, 0);
     for (uint32_t j = 0; j < s.options; ++j)
-      expect(one[j] == e1[k * s.options + j], "row " + std::to_string(k) + ": eval logits alone differ from the same row in a batch" + ctx.seed_note());
+      expect(close(one[j], e1[k * s.options + j]), "row " + std::to_string(k) + ": eval logit " + std::to_string(j) + " is " + fmt(one[j]) +
+                                                        " alone but " + fmt(e1[k * s.options + j]) + " in a batch" + ctx.seed_note());
   }
   auto t1 = logits(*p, preds, true, noise), t2 = logits(*p, preds, true, noise);
   expect(same_bits(t1, t2), "train forward with the same noise seed is not reproducible" + ctx.seed_note());

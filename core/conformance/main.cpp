@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <random>
@@ -351,11 +352,15 @@ int main(int argc, char** argv) {
                  "predicates) to predicate generators and policies; looked up in the plugin, then the search path");
   app.add_option("--env-config", opt.env_config, "JSON config of that environment (default {})");
   app.add_option("--max-steps", opt.max_steps, "Cap on the steps of one episode in the environment checks")
+      ->capture_default_str()
       ->check(CLI::Range(1u, 1000000u));
   app.add_flag("--json", as_json, "Print the results as JSON instead of text");
   app.add_option("--junit", junit, "Also write the results as JUnit XML to this file");
-  app.add_option("--timeout", timeout, "Seconds one check may take before it is killed")->check(CLI::PositiveNumber);
-  app.add_option("--check", only, "Run only this check (repeatable; 'env.' or 'env.*' selects a group)");
+  app.add_option("--timeout", timeout, "Seconds one check may take before it is killed")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--check", only, "Run only this check (repeatable; 'env.' or 'env.*' selects a group)")
+      ->allow_extra_args(false);
   app.add_flag("--list-checks", list_checks, "List the checks and what each asserts, then exit");
   app.add_option("--run-check", run_check)->group("");
   app.add_flag("--list-components", list_components)->group("");
@@ -370,7 +375,7 @@ int main(int argc, char** argv) {
 
   if (list_checks) {
     for (const auto& c : all_checks())
-      std::printf("%-26s %-11s %s\n", c.name.c_str(), c.kind ? hilorl::kind_name(c.kind) : "library", c.what.c_str());
+      std::printf("%-26s %-11s %s\n", c.name.c_str(), c.kind == 0 ? "library" : c.kind == UINT32_MAX ? "any" : hilorl::kind_name(c.kind), c.what.c_str());
     return 0;
   }
   if (opt.plugin.empty()) {
@@ -394,6 +399,28 @@ int main(int argc, char** argv) {
       return 2;
     }
     opt.plugin = std::filesystem::absolute(opt.plugin).string();
+  }
+
+  // Configs: a JSON object, or a file holding one (checked here once, not in every child).
+  for (auto [value, name] : {std::pair{&opt.config, "--config"}, std::pair{&opt.env_config, "--env-config"}}) {
+    std::string text = *value;
+    if (text.find_first_not_of(" \t\n") != std::string::npos && text[text.find_first_not_of(" \t\n")] != '{') {
+      std::ifstream f(text);
+      if (!f) {
+        std::fprintf(stderr, "hilorl-conformance: %s: '%s' is neither a JSON object nor a readable file\n", name, text.c_str());
+        return 2;
+      }
+      std::stringstream ss;
+      ss << f.rdbuf();
+      text = ss.str();
+    }
+    try {
+      if (!json::parse(text).is_object()) throw std::runtime_error("not a JSON object");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "hilorl-conformance: %s: not a JSON object: %s\n", name, e.what());
+      return 2;
+    }
+    *value = json::parse(text).dump();
   }
 
   std::vector<Result> results;
