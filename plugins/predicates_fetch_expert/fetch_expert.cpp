@@ -130,10 +130,15 @@ class FetchScriptedPolicy final : public hilorl::sdk::Policy {
     p_.gain = cfg.get<double>("gain");
     p_.hover = cfg.get<double>("hover");
     p_.lift_extra = cfg.get<double>("lift_extra");
-    if (!(p_.gain > 0 && p_.gain < 1000)) throw Error(HLR_ERR_INVALID_ARGUMENT, id_ + ".gain must be in (0, 1000)");
-    if (!(p_.hover >= 0 && p_.hover < 0.5)) throw Error(HLR_ERR_INVALID_ARGUMENT, id_ + ".hover must be in [0, 0.5) m");
-    if (!(p_.lift_extra >= 0 && p_.lift_extra < 0.5))
-      throw Error(HLR_ERR_INVALID_ARGUMENT, id_ + ".lift_extra must be in [0, 0.5) m");
+    const std::string bad = invalid(p_);
+    if (!bad.empty()) throw Error(HLR_ERR_INVALID_ARGUMENT, id_ + "." + bad);
+  }
+  // The first parameter out of range, with its rule, or "".
+  static std::string invalid(const hilorl::fetch::ScriptedParams& p) {
+    if (!(p.gain > 0 && p.gain < 1000)) return "gain must be in (0, 1000)";
+    if (!(p.hover >= 0 && p.hover < 0.5)) return "hover must be in [0, 0.5) m";
+    if (!(p.lift_extra >= 0 && p.lift_extra < 0.5)) return "lift_extra must be in [0, 0.5) m";
+    return "";
   }
   void bind(const hilorl::sdk::Box& o, const hilorl::sdk::Box& a, uint64_t) override {
     if (a.dim() != 4) throw Error(HLR_ERR_INVALID_ARGUMENT, id_ + ": needs the 4-dim Fetch action, got " + std::to_string(a.dim()));
@@ -168,6 +173,8 @@ class FetchScriptedPolicy final : public hilorl::sdk::Policy {
     hilorl::fetch::ScriptedParams p;
     p.gain = r.get<double>(), p.hover = r.get<double>(), p.lift_extra = r.get<double>();
     r.expect_end();
+    const std::string bad = invalid(p);
+    if (!bad.empty()) r.fail("bad parameters: " + bad);
     p_ = p;
   }
 

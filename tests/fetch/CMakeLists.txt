@@ -5,7 +5,8 @@ foreach(_t fetch_env_test fetch_expert_test)
   target_compile_definitions(${_t} PRIVATE
     HLR_FETCH_BULLET_PLUGIN="$<TARGET_FILE:hilorl_fetch_bullet>"
     HLR_FETCH_ODE_PLUGIN="$<TARGET_FILE:hilorl_fetch_ode>"
-    HLR_FETCH_EXPERT_PLUGIN="$<TARGET_FILE:hilorl_predicates_fetch_expert>")
-  add_dependencies(${_t} hilorl_fetch_bullet hilorl_fetch_ode hilorl_predicates_fetch_expert)
+    HLR_FETCH_EXPERT_PLUGIN="$<TARGET_FILE:hilorl_predicates_fetch_expert>"
+    HLR_PREDICATES_INTERVAL_PLUGIN="$<TARGET_FILE:hilorl_predicates_interval>")
+  add_dependencies(${_t} hilorl_fetch_bullet hilorl_fetch_ode hilorl_predicates_fetch_expert hilorl_predicates_interval)
   gtest_discover_tests(${_t} DISCOVERY_TIMEOUT 60)
 endforeach()

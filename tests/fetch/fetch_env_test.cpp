@@ -1,12 +1,26 @@
 // The Fetch environment on both engines, through the C ABI of the built plugins.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <new>
 #include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
 
 #include "plugin_host.hpp"
+
+// Counts operator new calls (the plugins resolve it to this executable's definition).
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+static std::atomic<uint64_t> g_news{0};
+void* operator new(std::size_t n) {
+  g_news.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 using fetch_test::Env;
 using fetch_test::Library;
@@ -387,6 +401,33 @@ TEST_P(FetchEnvTest, BadInputAndLostCube) {
   std::string svg(size, '\0');
   ASSERT_EQ(env->api->render_svg(env->self, svg.data(), size, &size), HLR_OK);
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+}
+
+TEST_P(FetchEnvTest, StepDoesNotAllocateAfterWarmUp) {
+  auto env = make();
+  Policy pol(expert(), "policy.fetch_scripted", env->spec);
+  ASSERT_EQ(env->reset(5), HLR_OK);
+  hlr_step_result r{};
+  double a[4];
+  std::vector<double> metrics(env->spec.metric_count);
+  for (int s = 0; s < 5; ++s) {
+    pol.act(env->obs.data(), a);
+    ASSERT_EQ(env->step(a, &r), HLR_OK);
+  }
+  // Through the grasp and the carry: contacts come and go, nothing is allocated.
+  const uint64_t before = g_news.load();
+  hlr_status worst = HLR_OK;
+  for (int s = 0; s < 30 && !r.terminated; ++s) {
+    pol.act(env->obs.data(), a);
+    worst |= env->step(a, &r);
+    double reward = 0;
+    uint32_t done = 0;
+    worst |= env->api->skill_status(env->self, 2, &reward, &done);
+    worst |= env->api->metrics(env->self, metrics.data());
+  }
+  const uint64_t after = g_news.load();
+  EXPECT_EQ(worst, HLR_OK);
+  EXPECT_EQ(after - before, 0u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Engines, FetchEnvTest,

@@ -126,3 +126,50 @@ TEST(FetchExpert, InsideTheEnvironment) {
 }
 
 }  // namespace
+
+namespace {
+
+// The default predicates (Table 9) through the generic generator: 64 predicates whose truths
+// at known start states are the expected bins.
+TEST(FetchDefaultPredicates, ThroughPredicatesInterval) {
+  Library interval(HLR_PREDICATES_INTERVAL_PLUGIN);
+  Library ode(HLR_FETCH_ODE_PLUGIN);
+  Env env(ode, "env.fetch_ode");
+  std::string err;
+  void* self = interval.create("predicates.interval", env.spec.default_predicates_json, &err);
+  ASSERT_NE(self, nullptr) << err;
+  auto* api = static_cast<const hlr_predicates_api*>(interval.component("predicates.interval").api);
+  ASSERT_EQ(api->bind(self, &env.spec.observation), HLR_OK) << api->last_error(self);
+  const uint32_t n = api->count(self);
+  ASSERT_EQ(n, 64u);
+  std::vector<double> out(n);
+  // Every binned feature lies in exactly one interval; the height and goal pairs are exclusive.
+  auto check_partition = [&] {
+    for (uint32_t f = 0; f < 5; ++f) {
+      double sum = 0;
+      for (uint32_t k = 0; k < 12; ++k) sum += out[f * 12 + k];
+      EXPECT_EQ(sum, 1.0) << "feature " << f;
+    }
+    EXPECT_EQ(out[60] + out[61], 1.0);
+    EXPECT_EQ(out[62] + out[63], 1.0);
+  };
+  // Normal start: fingers fully open (0.05 lies in [0.026, 1)); cube below the lift height;
+  // not at the goal.
+  ASSERT_EQ(env.reset(3), HLR_OK);
+  ASSERT_EQ(api->evaluate(self, 1, env.obs.data(), out.data()), HLR_OK);
+  check_partition();
+  EXPECT_EQ(out[3 * 12 + 11], 1.0);
+  EXPECT_EQ(out[4 * 12 + 11], 1.0);
+  EXPECT_EQ(out[60], 1.0);
+  EXPECT_EQ(out[63], 1.0);
+  // Reach start: grasped above the lift height; fingers on a 5 cm cube, within [0.02, 0.026).
+  ASSERT_EQ(env.skill_reset(3, 3), HLR_OK);
+  ASSERT_EQ(api->evaluate(self, 1, env.obs.data(), out.data()), HLR_OK);
+  check_partition();
+  EXPECT_EQ(out[3 * 12 + 10], 1.0) << env.obs[9];
+  EXPECT_EQ(out[4 * 12 + 10], 1.0) << env.obs[10];
+  EXPECT_EQ(out[61], 1.0);
+  api->destroy(self);
+}
+
+}  // namespace
