@@ -234,7 +234,28 @@ PolicySetup policy_setup(Context& ctx) {
   s.obs.low[4] = 0, s.obs.high[4] = 10;
   s.act = synthetic_box(2, -1, 1, "a");
   s.act.low[1] = 0, s.act.high[1] = 3;
-  return s;
+  std::string first_error;
+  try {
+    s.make(ctx, 1);
+    return s;
+  } catch (const std::exception& e) {
+    first_error = e.what();
+  }
+  // A policy made for one task (e.g. a scripted controller) binds only to that task's spaces.
+  EnvSource src;
+  for (const ComponentRecord* rec : src.envs(ctx)) {
+    try {
+      Environment env(*rec, "{}", default_host());
+      PolicySetup t;
+      t.obs = copy_box(env.spec().observation);
+      t.act = copy_box(env.spec().action);
+      t.make(ctx, 1);
+      ctx.note = std::string("spaces of ") + rec->component->id;
+      return t;
+    } catch (const std::exception&) {
+    }
+  }
+  fail("bind failed on synthetic spaces and on every environment's spaces (name one with --env): " + first_error);
 }
 
 // Feed seeded transitions and run updates (a short burst of learning).

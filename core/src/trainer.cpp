@@ -283,6 +283,10 @@ void Trainer::train_planner(bool joint) {
   if (joint) {
     vp.alpha = sc["alpha"];
     vp.explore = sc["explore"];
+    const std::string reward = sc["option_reward"];
+    if (reward != "env" && reward != "skill+env")
+      throw Error("config key 'joint.option_reward' must be \"env\" (Eq. 4 as written) or \"skill+env\", got \"" + reward + "\"");
+    vp.skill_reward = reward == "skill+env";
   }
   const double threshold = cfg["ppo"]["success_threshold"];
   const std::string stage = joint ? "joint" : "planner";

@@ -75,6 +75,13 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
         double w_next = critic_value(h, next_preds.data());
         uint32_t next_choice = choose(next_preds.data(), nullptr);
         double R = r.reward + (next_choice != v.option && w_next > w_prev ? p.alpha : 0.0);
+        if (p.skill_reward) {
+          // Keep the option's own sub-task objective under the fine-tuning signal.
+          double shaped = 0;
+          uint32_t skill_done = 0;
+          w.env->skill_status(v.option, &shaped, &skill_done);
+          R += shaped;
+        }
         option.observe(obs.data(), act.data(), R, next.data(), r.terminated != 0);
         w_prev = w_next;
       }

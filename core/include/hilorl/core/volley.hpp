@@ -45,6 +45,7 @@ struct VolleyParams {
   uint32_t volley = 4;
   double alpha = 0.1;  // surrogate bonus
   bool explore = true; // joint mode: options explore
+  bool skill_reward = true;  // joint mode: add the option's shaped skill reward to R
 };
 
 // One episode on worker `w` from `seed`. `noise_seed` seeds the planner's training noise and the

@@ -1,0 +1,171 @@
+// The hierarchical loop end to end on env.waypoints (reach A, then B): learning, determinism
+// across worker counts, bit-for-bit resume, and checkpoint integrity.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "hilorl/core/checkpoint.hpp"
+#include "hilorl/core/run_config.hpp"
+#include "hilorl/core/trainer.hpp"
+
+using namespace hilorl;
+namespace fs = std::filesystem;
+
+namespace {
+
+Registry& registry() {
+  static Registry r = [] {
+    Registry reg;
+    reg.load_search_path();
+    return reg;
+  }();
+  return r;
+}
+
+std::string tmpdir(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("hilorl-loop-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p.string();
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+// A small, fast configuration for the mechanics tests.
+TrainOptions small(const std::string& out, std::vector<std::string> extra = {}) {
+  std::vector<std::string> sets = {"pretrain.steps=1500",   "pretrain.eval_every=500", "planner_training.epochs=4",
+                                   "planner_training.episodes=6", "joint.epochs=3", "joint.episodes=4",
+                                   "eval.episodes=10"};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  TrainOptions o;
+  o.config = resolve_run_config("env.waypoints", "", sets);
+  o.out_dir = out;
+  return o;
+}
+
+}  // namespace
+
+TEST(Loop, FullPipelineSolvesWaypoints) {
+  TrainOptions o;
+  o.config = resolve_run_config("env.waypoints", "", {"seed=0"});
+  o.out_dir = tmpdir("full");
+  Trainer t(registry(), o);
+  EvalReport r = t.run();
+  EXPECT_GE(r.metrics.at("success").mean, 0.95);
+  EXPECT_EQ(r.episodes, 100u);
+  // The run directory holds the resolved config, the metrics per epoch, the pool and the evaluation.
+  for (const char* f : {"config.json", "metrics.csv", "checkpoint.bin", "eval.json", "pretrained/pool.json"})
+    EXPECT_TRUE(fs::exists(o.out_dir + "/" + f)) << f;
+  std::string csv = slurp(o.out_dir + "/metrics.csv");
+  EXPECT_NE(csv.find("pretrain/go_to_a"), std::string::npos);
+  EXPECT_NE(csv.find("\nplanner,"), std::string::npos);
+  EXPECT_NE(csv.find("\njoint,"), std::string::npos);
+  fs::remove_all(o.out_dir);
+}
+
+TEST(Loop, SameSeedSameMetricsWithOneAndTwoWorkers) {
+  std::string a = tmpdir("w1"), b = tmpdir("w2");
+  Trainer(registry(), small(a, {"workers=1"})).run();
+  Trainer(registry(), small(b, {"workers=2"})).run();
+  std::string ca = slurp(a + "/metrics.csv"), cb = slurp(b + "/metrics.csv");
+  EXPECT_FALSE(ca.empty());
+  EXPECT_EQ(ca, cb);
+  // eval.json carries timing, so compare what is not time.
+  auto ea = nlohmann::json::parse(slurp(a + "/eval.json")), eb = nlohmann::json::parse(slurp(b + "/eval.json"));
+  EXPECT_EQ(ea["metrics"], eb["metrics"]);
+  EXPECT_EQ(ea["mean_return"], eb["mean_return"]);
+  // A different seed gives a different run.
+  std::string c = tmpdir("s1");
+  Trainer(registry(), small(c, {"seed=1"})).run();
+  EXPECT_NE(slurp(c + "/metrics.csv"), ca);
+  for (auto& d : {a, b, c}) fs::remove_all(d);
+}
+
+TEST(Loop, InterruptThenResumeIsBitForBit) {
+  std::string ref = tmpdir("ref"), cut = tmpdir("cut");
+  Trainer(registry(), small(ref)).run();
+  // Interrupt once the planner stage has logged two epochs, then resume.
+  std::atomic<bool> stop{false};
+  TrainOptions o = small(cut);
+  o.interrupt = &stop;
+  o.progress = [&](const Progress& p) {
+    if (p.stage == "planner" && p.epoch == 2) stop = true;
+  };
+  EXPECT_THROW(Trainer(registry(), o).run(), Interrupted);
+  EXPECT_TRUE(fs::exists(cut + "/checkpoint.bin"));
+  TrainOptions r = small(cut);
+  r.resume = true;
+  Trainer(registry(), r).run();
+  EXPECT_EQ(slurp(cut + "/metrics.csv"), slurp(ref + "/metrics.csv"));
+  auto ea = nlohmann::json::parse(slurp(ref + "/eval.json")), eb = nlohmann::json::parse(slurp(cut + "/eval.json"));
+  EXPECT_EQ(ea["metrics"], eb["metrics"]);
+  fs::remove_all(ref);
+  fs::remove_all(cut);
+}
+
+TEST(Loop, TruncatedOrCorruptedCheckpointIsAnErrorThatSaysSo) {
+  std::string d = tmpdir("corrupt");
+  Trainer(registry(), small(d, {"joint.epochs=1", "planner_training.epochs=1"})).run();
+  const std::string ck = d + "/checkpoint.bin";
+  std::vector<uint8_t> good = read_file(ck);
+  auto expect_error = [&](const std::vector<uint8_t>& bytes, const std::string& what) {
+    write_file_atomic(ck, bytes.data(), bytes.size());
+    TrainOptions o = small(d, {"joint.epochs=1", "planner_training.epochs=1"});
+    o.resume = true;
+    try {
+      Trainer t(registry(), o);
+      ADD_FAILURE() << "no error for " << what;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(ck), std::string::npos) << e.what();
+    }
+  };
+  std::vector<uint8_t> truncated(good.begin(), good.begin() + good.size() / 2);
+  expect_error(truncated, "truncated");
+  std::vector<uint8_t> flipped = good;
+  flipped[flipped.size() / 2] ^= 0x40;
+  expect_error(flipped, "corrupted");
+  expect_error(std::vector<uint8_t>(100, 7), "not a hilorl checkpoint");
+  // The good checkpoint still loads and evaluates.
+  write_file_atomic(ck, good.data(), good.size());
+  auto t = Trainer::open_run(registry(), d, 2);
+  EXPECT_EQ(t->evaluate(5).episodes, 5u);
+  fs::remove_all(d);
+}
+
+TEST(Loop, ConfigErrorsNameTheKey) {
+  try {
+    resolve_run_config("env.waypoints", "", {"ppo.clipp=0.1"});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("ppo.clipp"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("did you mean 'clip'?"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(resolve_run_config("env.waypoints", "{not json", {}), Error);
+  // Component configs are the component's business: its own validation names the key.
+  TrainOptions o = small(tmpdir("badkey"), {"policy.config.actor_lrr=0.1"});
+  try {
+    Trainer t(registry(), o);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("actor_lrr"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Loop, HiLoRLStarAndFlatBaselineRun) {
+  std::string a = tmpdir("star"), b = tmpdir("flat");
+  TrainOptions star = small(a);
+  star.no_joint = true;
+  Trainer(registry(), star).run();
+  EXPECT_EQ(slurp(a + "/metrics.csv").find("\njoint,"), std::string::npos);
+  TrainOptions flat = small(b, {"flat.steps=1000", "flat.eval_every=500"});
+  flat.flat = true;
+  EvalReport r = Trainer(registry(), flat).run();
+  EXPECT_EQ(r.option_share.at("flat"), 1.0);
+  EXPECT_NE(slurp(b + "/metrics.csv").find("\nflat,"), std::string::npos);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
