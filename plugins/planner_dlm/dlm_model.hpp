@@ -97,7 +97,7 @@ class Model {
   std::vector<double> act_, atoms_, norm_;  // per sample
   std::vector<double> expt_;                // exp((theta - row max) / tau), all layers
   std::vector<float> noise_cache_;          // per sample: the noise factors, laid out like theta
-  double noise_cache_bytes_ = 256.0 * 1024 * 1024;
+  double noise_cache_bytes_ = 32.0 * 1024 * 1024;
   bool cached_ = false;
   // Scratch.
   std::vector<float> f_;

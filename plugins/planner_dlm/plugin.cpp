@@ -20,10 +20,10 @@
 //   eval "hard"         evaluation model: "hard" (argmax circuit) or "soft" (softmax(theta/tau),
 //                       no noise).
 //   explain_max_channels 12  head inputs explain() may combine (2^n truth table).
-//   noise_cache_mb 256  keep a training forward's noise factors for backward up to this size
-//                       (4 bytes per theta entry per sample: 150 MB at batch 2048, C = 88,
-//                       D = 7, as much as PyTorch's noise tensors); above it backward
-//                       regenerates them (slower, no memory).
+//   noise_cache_mb 32   keep a training forward's noise factors for backward up to this size
+//                       (4 bytes per theta entry per sample: 19 MB at batch 256, C = 88, D = 7);
+//                       above it backward regenerates them, which is faster than streaming a
+//                       cache that no longer fits in the last-level cache.
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -42,7 +42,7 @@ constexpr const char* kDefaults = R"({
   "depth": 3, "width": 32, "breadth": 3, "residual": false,
   "temperature": 1.0, "noise": 0.1, "dropout": 0.001,
   "temperature_decay": 0.995, "noise_decay": 0.98, "dropout_decay": 0.98,
-  "temperature_min": 0.45, "eval": "hard", "explain_max_channels": 12, "noise_cache_mb": 256
+  "temperature_min": 0.45, "eval": "hard", "explain_max_channels": 12, "noise_cache_mb": 32
 })";
 constexpr uint32_t kMagic = 0x4D4C4448;  // "HDLM"
 constexpr uint32_t kVersion = 1;
