@@ -233,6 +233,40 @@ TEST_F(Ddpg, ActionsStayInsideAsymmetricBounds) {
   EXPECT_NE(q.error().find("action[0] (a)"), std::string::npos) << q.error();
 }
 
+TEST_F(Ddpg, OrnsteinUhlenbeckNoiseIsCorrelatedAndResetsPerEpisode) {
+  Env env(classic, "env.reach");
+  auto offsets = [&](const char* noise, int n, bool restart_each) {
+    Policy p(ddpg, std::string(R"({"actor_hidden": [16], "critic_hidden": [16], "batch_size": 8,
+        "buffer_size": 100, "warmup_steps": 0, "noise_std": 0.05, "noise": ")") + noise + "\"}");
+    EXPECT_EQ(p.bind(env, 3), HLR_OK);
+    std::vector<double> o = {0.1, 0.2, -0.3, 0.4}, a0(2), a(2), d;
+    p.api->act(p.self, 1, o.data(), 0, a0.data());
+    p.api->episode_start(p.self);
+    for (int t = 0; t < n; ++t) {
+      if (restart_each) p.api->episode_start(p.self);
+      p.api->act(p.self, 1, o.data(), 1, a.data());
+      d.push_back(a[0] - a0[0]);
+    }
+    return d;
+  };
+  auto lag1 = [](const std::vector<double>& d) {
+    double m = 0, c0 = 0, c1 = 0;
+    for (double x : d) m += x / d.size();
+    for (size_t t = 0; t < d.size(); ++t) {
+      c0 += (d[t] - m) * (d[t] - m);
+      if (t) c1 += (d[t] - m) * (d[t - 1] - m);
+    }
+    return c1 / c0;
+  };
+  EXPECT_GT(lag1(offsets("ou", 2000, false)), 0.9);
+  EXPECT_LT(std::abs(lag1(offsets("gaussian", 2000, false))), 0.1);
+  // Right after episode_start the OU state is zero: one step of noise is sigma sqrt(dt) small.
+  double worst = 0;
+  for (double x : offsets("ou", 200, true)) worst = std::max(worst, std::abs(x));
+  EXPECT_LT(worst, 0.05 * std::sqrt(0.01) * 5 * 2);  // 5 sigma of one step, in box units (range 2)
+  for (double x : offsets("none", 50, false)) EXPECT_EQ(x, 0.0);
+}
+
 TEST_F(Ddpg, TargetsTrailTheOnlineNetworksByPolyak) {
   // With tau = 1 the targets equal the online networks after each actor update; with tau = 0 they
   // never move. Observed through the learner's blob: the next update's stats must then match.
