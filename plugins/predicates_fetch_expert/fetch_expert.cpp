@@ -20,7 +20,7 @@ using hilorl::sdk::json;
 
 const char* const kExpertDefaults = R"({
   "predicates": [
-    {"name": "can_grab", "t": 0.1, "err": 0.02,
+    {"name": "can_grab", "t": 0.1, "err": 0.03,
      "meaning": "the open gripper is around the object, ready to grab it"},
     {"name": "is_holding", "t": 0.05, "err": 0.012,
      "meaning": "the fingers are closed on the object: the gripper holds it"}

@@ -320,7 +320,9 @@ TEST_P(FetchEnvTest, SkillStartStatesAndDoneTests) {
           EXPECT_NEAR(o[9], 0.05, 1e-9);
           break;
         case 1:  // grab: open gripper around the cube
-          EXPECT_LT(rel, 0.012);
+          EXPECT_LE(std::abs(o[6]), 0.01);
+          EXPECT_LE(std::abs(o[7]), 0.01);
+          EXPECT_LT(rel, 0.016);
           EXPECT_GT(o[9], 0.033);
           EXPECT_GT(o[10], 0.033);
           EXPECT_NEAR(o[5], 0.425, 2e-3);

@@ -50,7 +50,7 @@ TEST(FetchExpert, KnownValuesOfEq5) {
   hlr_predicate_info info{};
   ASSERT_EQ(p.api->describe(p.self, 0, &info), HLR_OK);
   EXPECT_STREQ(info.id, "fetch_expert.can_grab");
-  EXPECT_NE(std::string(info.text).find("|g_left + g_right - 0.1| <= 0.02"), std::string::npos) << info.text;
+  EXPECT_NE(std::string(info.text).find("|g_left + g_right - 0.1| <= 0.03"), std::string::npos) << info.text;
   ASSERT_EQ(info.source_count, 8u);
   EXPECT_EQ(info.sources[0], 5u);  // object_x
   EXPECT_EQ(info.sources[6], 8u);  // finger_left
@@ -62,8 +62,8 @@ TEST(FetchExpert, KnownValuesOfEq5) {
       obs(1.3, 0.7, 0.43, 1.3, 0.7, 0.43, 0.05, 0.05),       // open around: can grab
       obs(1.3, 0.7, 0.43, 1.3, 0.7, 0.43, 0.025, 0.025),     // closed on a 5 cm cube: holding
       obs(1.3, 0.7, 0.46, 1.3, 0.7, 0.43, 0.05, 0.05),       // 3 cm above: neither
-      obs(1.3, 0.7, 0.43, 1.31, 0.705, 0.43, 0.0475, 0.05),  // 0.01 + 0.005 + 0.0025 = 0.0175 <= 0.02
-      obs(1.3, 0.7, 0.43, 1.31, 0.71, 0.43, 0.05, 0.05),     // 0.02 + 0.001 gap error: just outside
+      obs(1.3, 0.7, 0.43, 1.31, 0.71, 0.43, 0.0475, 0.05),   // 0.01 + 0.01 + 0.0025 = 0.0225 <= 0.03
+      obs(1.3, 0.7, 0.43, 1.31, 0.71, 0.44, 0.05, 0.05),     // 0.03 + 0.001 gap error: just outside
       obs(1.3, 0.7, 0.43, 1.3, 0.7, 0.43, 0.0, 0.0),         // closed on nothing: neither
   };
   rows[4][8] = 0.049;
@@ -162,12 +162,23 @@ TEST(FetchDefaultPredicates, ThroughPredicatesInterval) {
   EXPECT_EQ(out[4 * 12 + 11], 1.0);
   EXPECT_EQ(out[60], 1.0);
   EXPECT_EQ(out[63], 1.0);
-  // Reach start: grasped above the lift height; fingers on a 5 cm cube, within [0.02, 0.026).
-  ASSERT_EQ(env.skill_reset(3, 3), HLR_OK);
-  ASSERT_EQ(api->evaluate(self, 1, env.obs.data(), out.data()), HLR_OK);
-  check_partition();
-  EXPECT_EQ(out[3 * 12 + 10], 1.0) << env.obs[9];
-  EXPECT_EQ(out[4 * 12 + 10], 1.0) << env.obs[10];
+  // At every skill start each of the five binned features is true exactly in the bin that holds
+  // its value, computed here from the observation (Table 9's edges).
+  const double edges[13] = {0, 0.002, 0.004, 0.006, 0.008, 0.01, 0.012, 0.014, 0.016, 0.018, 0.02, 0.026, 1};
+  for (uint32_t skill = 0; skill < 4; ++skill) {
+    ASSERT_EQ(env.skill_reset(skill, 3), HLR_OK);
+    ASSERT_EQ(api->evaluate(self, 1, env.obs.data(), out.data()), HLR_OK);
+    check_partition();
+    const auto& o = env.obs;
+    const double value[5] = {std::abs(o[0] - o[3]), std::abs(o[1] - o[4]), std::abs(o[2] - o[5]), o[9], o[10]};
+    for (int f = 0; f < 5; ++f) {
+      int bin = 0;
+      while (bin < 11 && value[f] >= edges[bin + 1]) ++bin;
+      EXPECT_EQ(out[f * 12 + bin], 1.0) << "skill " << skill << " feature " << f << " value " << value[f];
+    }
+    EXPECT_EQ(out[61], o[5] >= 0.45 ? 1.0 : 0.0);
+  }
+  // Reach start: the cube is above the lift height (P61).
   EXPECT_EQ(out[61], 1.0);
   api->destroy(self);
 }

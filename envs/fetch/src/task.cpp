@@ -32,7 +32,6 @@ const char* const kMetricNames[kMetricCount] = {"success", "distance", "grasped"
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kGravity = 9.81;
 constexpr double kActionScale = 0.05;  // m of target displacement per unit action
 constexpr double kMocapOmega = 60.0;   // rad/s: the PD drive's natural frequency (~17 ms lag)
@@ -198,8 +197,10 @@ void FetchTask::start(uint32_t mode, uint64_t seed) {
     build(scene::kGripStart, scene::kFingerTravel, cube);
   } else {
     // Open gripper around the cube, a little off centre.
-    Vec3 g{cube.x + rng.uniform(-0.004, 0.004), cube.y + rng.uniform(-0.004, 0.004),
-           cube.z + rng.uniform(0.0, 0.004)};
+    // The grab start is as far off centre as approach hands over; the grasped starts of lift
+    // and reach close on a nearly centred cube, as a finished grab leaves it.
+    const double off = mode == 1 + kGrab ? 0.01 : 0.004;
+    Vec3 g{cube.x + rng.uniform(-off, off), cube.y + rng.uniform(-off, off), cube.z + rng.uniform(0.0, 0.6 * off)};
     build(g, scene::kFingerTravel, cube);
     if (mode >= 1 + kLift) {
       const double close[4] = {0, 0, 0, -1};
@@ -215,8 +216,6 @@ void FetchTask::start(uint32_t mode, uint64_t seed) {
     }
   }
   track_after_step();
-  prev_grip_obj_ = l2(grip(), phys_->body(kCube).pos);
-  prev_obj_goal_ = object_goal_distance();
   started_ = true;
 }
 
@@ -323,8 +322,6 @@ void FetchTask::observe(double* o) const {
 
 StepOutcome FetchTask::step(const double* action, double* o) {
   if (!started_) throw Error(HLR_ERR_STATE, "step before reset");
-  prev_grip_obj_ = l2(grip(), phys_->body(kCube).pos);
-  prev_obj_goal_ = object_goal_distance();
   if (actions_.size() + 4 <= actions_.capacity()) actions_.insert(actions_.end(), action, action + 4);
   physics_step(action);
   track_after_step();
@@ -333,7 +330,7 @@ StepOutcome FetchTask::step(const double* action, double* o) {
     // A blown-up or lost simulation ends the episode with the error metric set; the learner
     // sees the last finite observation, never NaN.
     std::copy(last_obs_.begin(), last_obs_.end(), o);
-    out.reward = cfg_.dense_reward ? -1.0 : -1.0;
+    out.reward = -1.0;  // the worst per-step reward of either reward type
     out.terminated = true;
     return out;
   }
@@ -376,7 +373,8 @@ bool FetchTask::skill_precondition(uint32_t skill) const {
     case kApproach:
       return on_table && fingers_open && !grasped() && std::hypot(cube.pos.x - g.x, cube.pos.y - g.y) >= 0.1;
     case kGrab:
-      return on_table && fingers_open && l2(g, cube.pos) < 0.012;
+      return on_table && fingers_open && std::abs(cube.pos.x - g.x) <= 0.01 && std::abs(cube.pos.y - g.y) <= 0.01 &&
+             cube.pos.z - g.z <= 0.0 && cube.pos.z - g.z >= -0.006;
     case kLift:
       return on_table && grasped() && cube.pos.z < cfg_.lift_height;
     case kReach:
@@ -392,8 +390,9 @@ bool FetchTask::skill_done(uint32_t skill) const {
   const BodyState cube = phys_->body(kCube);
   const Vec3 g = grip();
   switch (skill) {
-    case kApproach:
-      return l2(g, cube.pos) < 0.015 && finger(0) >= half_ + kOpenMargin && finger(1) >= half_ + kOpenMargin;
+    case kApproach:  // the open pads level with the cube centre, at most 1.5 cm off in x and y
+      return std::abs(cube.pos.x - g.x) < 0.015 && std::abs(cube.pos.y - g.y) < 0.015 &&
+             std::abs(cube.pos.z - g.z) < 0.008 && finger(0) >= half_ + kOpenMargin && finger(1) >= half_ + kOpenMargin;
     case kGrab:
       return grasped() && l2(g, cube.pos) < 0.02;
     case kLift:
@@ -522,7 +521,6 @@ std::string FetchTask::render_svg() const {
   rect(palm.pos.x, palm.pos.z, kPalmHalf.x, kPalmHalf.z, side_base, oz, "#555555");
   rect(l.pos.x, l.pos.z, kFingerHalf.x, kFingerHalf.z, side_base, oz, "#222222");
   s << "</svg>\n";
-  (void)kPi;
   return s.str();
 }
 

@@ -127,8 +127,6 @@ class FetchTask {
   bool error_ = false;
   bool started_ = false;
   std::array<double, obs::kDim> last_obs_{};
-  // Previous-step quantities for shaped rewards.
-  double prev_grip_obj_ = 0, prev_obj_goal_ = 0;
   // Replay log for save / restore.
   uint32_t mode_ = 0;
   uint64_t seed_ = 0;
