@@ -1,21 +1,29 @@
+// run: the main job on embedded defaults: highway, every stage, evaluation, the automaton.
 #include <cstdio>
 
 #include "cli.hpp"
-#include "hilorl/core/rollout.hpp"
 
 namespace hilorl::cli {
 
-void print_rollout(const RolloutOptions& o, const RolloutReport& r, bool json);
-
 void add_run(CLI::App& app, Context& ctx) {
-  auto* cmd = app.add_subcommand("run", "The main job on embedded defaults");
-  auto json = std::make_shared<bool>(false);
-  cmd->add_flag("--json", *json, "Print JSON");
-  cmd->callback([&ctx, json] {
-    RolloutOptions o;
-    o.env_id = "env.waypoints";
-    o.episodes = 20;
-    print_rollout(o, rollout(ctx.registry(), o), *json);
+  auto* cmd = app.add_subcommand("run", "The main job on embedded defaults: train on highway (pre-train the options, "
+                                        "the planner, jointly), evaluate, synthesise the automaton");
+  auto setup = std::make_shared<TrainSetup>(cmd);
+  setup->env = "env.highway";
+  cmd->callback([&ctx, setup] {
+    TrainOptions o = setup->options();
+    EvalReport r = run_training(ctx, o);
+    Trainer t(ctx.registry(), [&] {
+      TrainOptions again = o;
+      again.resume = true;  // the finished run: nothing left to train
+      return again;
+    }());
+    AutomatonSummary a = synthesise_run(t, o.config["automaton"]["traces"], o.config["automaton"]["replay_episodes"],
+                                        o.out_dir + "/automaton");
+    std::printf("\n== hilorl run: %s ==\n", o.config["env"]["id"].get<std::string>().c_str());
+    print_eval(r, "evaluation");
+    print_automaton(a);
+    std::printf("run directory: %s\n", o.out_dir.c_str());
   });
 }
 

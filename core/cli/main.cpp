@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
   add_plugins(app, ctx);
   add_rollout(app, ctx);
   add_train(app, ctx);
+  add_automaton(app, ctx);
   add_run(app, ctx);
   try {
     app.parse(argc, argv);

@@ -1,0 +1,5 @@
+include(GoogleTest)
+add_executable(test_automaton test_hopcroft.cpp test_synthesis.cpp)
+target_link_libraries(test_automaton PRIVATE hilorl::core GTest::gtest_main)
+add_dependencies(test_automaton hilorl_testenvs hilorl_predicates_interval hilorl_planner_dlm hilorl_policy_ddpg)
+gtest_discover_tests(test_automaton PROPERTIES TIMEOUT 600)
