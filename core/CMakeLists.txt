@@ -18,7 +18,8 @@ add_library(hilorl_core STATIC
   src/checkpoint.cpp
   src/trainer.cpp
   src/hopcroft.cpp
-  src/automaton.cpp)
+  src/automaton.cpp
+  src/report.cpp)
 add_library(hilorl::core ALIAS hilorl_core)
 target_include_directories(hilorl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(hilorl_core PRIVATE

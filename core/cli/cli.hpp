@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hilorl/core/registry.hpp"
+#include "hilorl/core/automaton.hpp"
 #include "hilorl/core/trainer.hpp"
 
 namespace hilorl::cli {
@@ -39,15 +40,13 @@ struct TrainSetup {
 EvalReport run_training(Context& ctx, TrainOptions o);
 void print_eval(const EvalReport& r, const std::string& title);
 
-struct AutomatonSummary {
-  std::vector<std::string> files;
-  uint32_t states = 0, unminimised_states = 0, traces = 0, successes = 0;
-  double agreement = 0, replay_success = 0;
-};
-// Synthesise, minimise, export and replay the automaton of a trained run into out_dir.
-AutomatonSummary synthesise_run(Trainer& t, uint32_t traces, uint32_t replay_episodes, const std::string& out_dir);
 void print_automaton(const AutomatonSummary& a);
 void add_automaton(CLI::App& app, Context& ctx);
+
+// Write run_dir/report.html with `frames` rendered frames of one evaluation episode of `t` (null:
+// no frames); returns its path.
+std::string write_run_report(Trainer* t, const std::string& run_dir, uint32_t frames);
+void add_report(CLI::App& app, Context& ctx);
 
 void add_plugins(CLI::App& app, Context& ctx);
 void add_train(CLI::App& app, Context& ctx);

@@ -2,28 +2,8 @@
 #include <cstdio>
 
 #include "cli.hpp"
-#include "hilorl/core/automaton.hpp"
-#include "hilorl/core/rng.hpp"
 
 namespace hilorl::cli {
-
-AutomatonSummary synthesise_run(Trainer& t, uint32_t traces, uint32_t replay_episodes, const std::string& out_dir) {
-  Hierarchy& h = t.hierarchy();
-  const auto& cfg = t.config();
-  const uint32_t volley = cfg["volley"];
-  const uint64_t seed = cfg["seed"];
-  SynthesisResult s = synthesise(h, traces, volley, Rng::derive(seed, 5000));
-  ReplayResult r = replay(h, s, replay_episodes, volley, Rng::derive(seed, 6000));
-  AutomatonSummary sum;
-  sum.files = write_automaton_files(h, s, &r, out_dir);
-  sum.states = static_cast<uint32_t>(s.minimised.states.size());
-  sum.unminimised_states = static_cast<uint32_t>(s.unminimised.states.size());
-  sum.traces = s.traces;
-  sum.successes = s.successes;
-  sum.agreement = r.agreement;
-  sum.replay_success = r.success;
-  return sum;
-}
 
 void print_automaton(const AutomatonSummary& a) {
   std::printf("automaton: %u states (unminimised %u) from %u traces, %u accepted; replay: agreement %.3f, success %.3f\n",
@@ -47,7 +27,7 @@ void add_automaton(CLI::App& app, Context& ctx) {
     const auto& ac = t->config()["automaton"];
     uint32_t n = *traces ? *traces : ac["traces"].get<uint32_t>();
     uint32_t m = *replay_eps ? *replay_eps : ac["replay_episodes"].get<uint32_t>();
-    print_automaton(synthesise_run(*t, n, m, out->empty() ? *run_dir + "/automaton" : *out));
+    print_automaton(synthesise_and_write(t->hierarchy(), t->config(), n, m, out->empty() ? *run_dir + "/automaton" : *out));
   });
 }
 

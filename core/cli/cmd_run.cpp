@@ -18,11 +18,12 @@ void add_run(CLI::App& app, Context& ctx) {
       again.resume = true;  // the finished run: nothing left to train
       return again;
     }());
-    AutomatonSummary a = synthesise_run(t, o.config["automaton"]["traces"], o.config["automaton"]["replay_episodes"],
-                                        o.out_dir + "/automaton");
+    AutomatonSummary a = synthesise_and_write(t.hierarchy(), o.config, o.config["automaton"]["traces"],
+                                              o.config["automaton"]["replay_episodes"], o.out_dir + "/automaton");
     std::printf("\n== hilorl run: %s ==\n", o.config["env"]["id"].get<std::string>().c_str());
     print_eval(r, "evaluation");
     print_automaton(a);
+    std::printf("report: %s\n", write_run_report(&t, o.out_dir, 6).c_str());
     std::printf("run directory: %s\n", o.out_dir.c_str());
   });
 }

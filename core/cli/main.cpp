@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
   add_rollout(app, ctx);
   add_train(app, ctx);
   add_automaton(app, ctx);
+  add_report(app, ctx);
   add_run(app, ctx);
   try {
     app.parse(argc, argv);

@@ -363,4 +363,27 @@ std::vector<std::string> write_automaton_files(const Hierarchy& h, const Synthes
   return written;
 }
 
+nlohmann::json AutomatonSummary::to_json() const {
+  return {{"states", states},       {"unminimised_states", unminimised_states}, {"traces", traces},
+          {"successes", successes}, {"agreement", agreement},                   {"replay_success", replay_success},
+          {"files", files}};
+}
+
+AutomatonSummary synthesise_and_write(Hierarchy& h, const nlohmann::json& cfg, uint32_t traces, uint32_t replay_episodes,
+                                      const std::string& dir) {
+  const uint32_t volley = cfg["volley"];
+  const uint64_t seed = cfg["seed"];
+  SynthesisResult s = synthesise(h, traces, volley, Rng::derive(seed, 5000));
+  ReplayResult r = replay(h, s, replay_episodes, volley, Rng::derive(seed, 6000));
+  AutomatonSummary sum;
+  sum.files = write_automaton_files(h, s, &r, dir);
+  sum.states = static_cast<uint32_t>(s.minimised.states.size());
+  sum.unminimised_states = static_cast<uint32_t>(s.unminimised.states.size());
+  sum.traces = s.traces;
+  sum.successes = s.successes;
+  sum.agreement = r.agreement;
+  sum.replay_success = r.success;
+  return sum;
+}
+
 }  // namespace hilorl

@@ -79,4 +79,16 @@ std::string automaton_dot(const Hierarchy& h, const Automaton& a, const std::str
 std::vector<std::string> write_automaton_files(const Hierarchy& h, const SynthesisResult& s, const ReplayResult* replay,
                                                const std::string& dir);
 
+struct AutomatonSummary {
+  std::vector<std::string> files;
+  uint32_t states = 0, unminimised_states = 0, traces = 0, successes = 0;
+  double agreement = 0, replay_success = 0;
+  nlohmann::json to_json() const;
+};
+
+// Synthesise from `traces` traces, replay over `replay_episodes`, write the files into `dir`;
+// seeds and the volley come from the run config.
+AutomatonSummary synthesise_and_write(Hierarchy& h, const nlohmann::json& run_config, uint32_t traces,
+                                      uint32_t replay_episodes, const std::string& dir);
+
 }  // namespace hilorl
