@@ -14,24 +14,37 @@ using sdk::Error;
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Same state bytes on save and restore; restore checks the size.
+// State blobs: a 4-byte tag naming the environment, the doubles, an FNV-1a checksum, so that a
+// foreign or corrupted blob of the right size is rejected rather than restored.
 template <size_t N>
-std::vector<uint8_t> pack(const double (&v)[N]) {
-  std::vector<uint8_t> b(sizeof(v));
-  std::memcpy(b.data(), v, sizeof(v));
+std::vector<uint8_t> pack(uint32_t tag, const double (&v)[N]) {
+  std::vector<uint8_t> b(4 + sizeof(v) + 8);
+  std::memcpy(b.data(), &tag, 4);
+  std::memcpy(b.data() + 4, v, sizeof(v));
+  const uint64_t h = nn::fnv1a(b.data(), 4 + sizeof(v));
+  std::memcpy(b.data() + 4 + sizeof(v), &h, 8);
   return b;
 }
 template <size_t N>
-void unpack(double (&v)[N], const uint8_t* data, uint64_t size, const char* who) {
-  if (size != sizeof(v))
+void unpack(uint32_t tag, double (&v)[N], const uint8_t* data, uint64_t size, const char* who) {
+  if (size != 4 + sizeof(v) + 8)
     throw Error(HLR_ERR_CORRUPT, std::string(who) + ": state blob has " + std::to_string(size) +
-                                     " bytes, expected " + std::to_string(sizeof(v)));
+                                     " bytes, expected " + std::to_string(4 + sizeof(v) + 8));
+  uint32_t t;
+  uint64_t h;
+  std::memcpy(&t, data, 4);
+  std::memcpy(&h, data + 4 + sizeof(v), 8);
+  if (t != tag) throw Error(HLR_ERR_CORRUPT, std::string(who) + ": not a state blob of this environment");
+  if (h != nn::fnv1a(data, 4 + sizeof(v))) throw Error(HLR_ERR_CORRUPT, std::string(who) + ": state blob checksum mismatch");
   double tmp[N];
-  std::memcpy(tmp, data, sizeof(v));
+  std::memcpy(tmp, data + 4, sizeof(v));
   for (double x : tmp)
     if (!std::isfinite(x)) throw Error(HLR_ERR_CORRUPT, std::string(who) + ": state blob holds a non-finite value");
   std::memcpy(v, tmp, sizeof(v));
 }
+
+constexpr uint32_t kPendulumTag = 0x444e4550;  // "PEND"
+constexpr uint32_t kReachTag = 0x48434552;     // "REAC"
 
 // ---------------------------------------------------------------- Pendulum-v1
 constexpr const char* kPendulumDefaults = R"({"max_episode_steps": 200, "g": 10.0})";
@@ -73,8 +86,8 @@ class Pendulum : public sdk::Env {
     return {-cost, false, false};
   }
   void metrics(double* out) const override { out[0] = std::abs(angle_normalize(st_[0])); }
-  std::vector<uint8_t> save_state() const override { return pack(st_); }
-  void restore_state(const uint8_t* d, uint64_t n) override { unpack(st_, d, n, "env.pendulum"); }
+  std::vector<uint8_t> save_state() const override { return pack(kPendulumTag, st_); }
+  void restore_state(const uint8_t* d, uint64_t n) override { unpack(kPendulumTag, st_, d, n, "env.pendulum"); }
 
  private:
   static constexpr double kMaxSpeed = 8, kMaxTorque = 2, kDt = 0.05, kM = 1, kL = 1;
@@ -136,11 +149,11 @@ class Reach : public sdk::Env {
   }
   std::vector<uint8_t> save_state() const override {
     double all[5] = {st_[0], st_[1], st_[2], st_[3], success_};
-    return pack(all);
+    return pack(kReachTag, all);
   }
   void restore_state(const uint8_t* d, uint64_t n) override {
     double all[5];
-    unpack(all, d, n, "env.reach");
+    unpack(kReachTag, all, d, n, "env.reach");
     std::memcpy(st_, all, sizeof(st_));
     success_ = all[4];
   }
