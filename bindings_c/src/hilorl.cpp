@@ -5,7 +5,10 @@
 #include <memory>
 #include <string>
 
+#include "hilorl/core/automaton.hpp"
 #include "hilorl/core/components.hpp"
+#include "hilorl/core/run_config.hpp"
+#include "hilorl/core/trainer.hpp"
 #include "hilorl/core/registry.hpp"
 
 struct hilorl_runtime {
@@ -17,6 +20,13 @@ struct hilorl_runtime {
 struct hilorl_env {
   std::unique_ptr<hilorl::Environment> env;
   std::string error;
+};
+
+struct hilorl_trainer {
+  std::unique_ptr<hilorl::Trainer> trainer;
+  std::string error, result;
+  hilorl_progress_fn progress = nullptr;
+  void* user = nullptr;
 };
 
 namespace {
@@ -125,6 +135,74 @@ hlr_status hilorl_env_step(hilorl_env* env, const double* action, double* obs, d
 hlr_status hilorl_env_metrics(hilorl_env* env, double* out) {
   if (!env || !out) return HLR_ERR_INVALID_ARGUMENT;
   return guarded(env->error, [&] { env->env->metrics(out); });
+}
+
+hilorl_trainer* hilorl_trainer_create(hilorl_runtime* rt, const char* env_id, const char* config_json, const char* out_dir,
+                                      uint32_t flags) {
+  if (!rt) return nullptr;
+  hilorl_trainer* out = nullptr;
+  guarded(rt->error, [&] {
+    if (!out_dir || !*out_dir) throw hilorl::Error("trainer_create: out_dir is empty");
+    auto h = std::make_unique<hilorl_trainer>();
+    hilorl::TrainOptions o;
+    o.config = hilorl::resolve_run_config(env_id ? env_id : "", config_json ? config_json : "", {});
+    o.out_dir = out_dir;
+    o.no_joint = flags & HILORL_TRAIN_NO_JOINT;
+    o.flat = flags & HILORL_TRAIN_FLAT;
+    o.resume = flags & HILORL_TRAIN_RESUME;
+    hilorl_trainer* raw = h.get();
+    o.progress = [raw](const hilorl::Progress& p) {
+      if (!raw->progress) return;
+      auto it = p.metrics.find(p.stage.rfind("pretrain", 0) == 0 ? "skill_success" : "success");
+      raw->progress(raw->user, p.stage.c_str(), p.epoch, p.epochs, p.env_steps, it == p.metrics.end() ? 0.0 : it->second);
+    };
+    h->trainer = std::make_unique<hilorl::Trainer>(rt->registry, o);
+    out = h.release();
+  });
+  return out;
+}
+
+hilorl_trainer* hilorl_trainer_open(hilorl_runtime* rt, const char* run_dir) {
+  if (!rt) return nullptr;
+  hilorl_trainer* out = nullptr;
+  guarded(rt->error, [&] {
+    if (!run_dir) throw hilorl::Error("trainer_open: run_dir is NULL");
+    auto h = std::make_unique<hilorl_trainer>();
+    h->trainer = hilorl::Trainer::open_run(rt->registry, run_dir, 0);
+    out = h.release();
+  });
+  return out;
+}
+
+void hilorl_trainer_destroy(hilorl_trainer* t) { delete t; }
+const char* hilorl_trainer_last_error(const hilorl_trainer* t) { return t ? t->error.c_str() : "trainer is NULL"; }
+const char* hilorl_trainer_result_json(const hilorl_trainer* t) { return t ? t->result.c_str() : ""; }
+
+hlr_status hilorl_trainer_set_progress(hilorl_trainer* t, hilorl_progress_fn fn, void* user) {
+  if (!t) return HLR_ERR_INVALID_ARGUMENT;
+  t->progress = fn;
+  t->user = user;
+  return HLR_OK;
+}
+
+hlr_status hilorl_trainer_run(hilorl_trainer* t) {
+  if (!t) return HLR_ERR_INVALID_ARGUMENT;
+  return guarded(t->error, [&] { t->result = t->trainer->run().to_json().dump(); });
+}
+
+hlr_status hilorl_trainer_evaluate(hilorl_trainer* t, uint32_t episodes) {
+  if (!t) return HLR_ERR_INVALID_ARGUMENT;
+  return guarded(t->error, [&] { t->result = t->trainer->evaluate(episodes).to_json().dump(); });
+}
+
+hlr_status hilorl_trainer_synthesise(hilorl_trainer* t, uint32_t traces, uint32_t replay_episodes, const char* out_dir) {
+  if (!t) return HLR_ERR_INVALID_ARGUMENT;
+  return guarded(t->error, [&] {
+    std::string dir = out_dir && *out_dir ? out_dir : t->trainer->out_dir() + "/automaton";
+    t->result = hilorl::synthesise_and_write(t->trainer->hierarchy(), t->trainer->config(), traces, replay_episodes, dir)
+                    .to_json()
+                    .dump();
+  });
 }
 
 }  // extern "C"

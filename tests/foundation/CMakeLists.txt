@@ -39,6 +39,9 @@ add_test(NAME cli_bad_config_names_key COMMAND sh -c
   "$<TARGET_FILE:hilorl> rollout --env env.waypoints --env-config '{\"radus\": 1}' 2>&1 | grep -q \"unknown config key 'env.waypoints.radus' (did you mean 'radius'?)\"")
 add_test(NAME c_host_steps_env COMMAND c_host env.waypoints)
 set_tests_properties(c_host_steps_env PROPERTIES PASS_REGULAR_EXPRESSION "episode: 60 steps")
+add_test(NAME c_train_pipeline COMMAND c_train ${CMAKE_CURRENT_BINARY_DIR}/c-train-run
+  "{\"pretrain\": {\"steps\": 1500, \"eval_every\": 500}, \"planner_training\": {\"epochs\": 3}, \"joint\": {\"epochs\": 1}, \"eval\": {\"episodes\": 10}}")
+set_tests_properties(c_train_pipeline PROPERTIES PASS_REGULAR_EXPRESSION "automaton: \\{.*\"states\".*progress callbacks: [1-9]")
 find_program(PYTHON3 python3)
 if(PYTHON3)
   add_test(NAME python_host_steps_env COMMAND ${PYTHON3} ${CMAKE_SOURCE_DIR}/examples/python_host/host.py $<TARGET_FILE:hilorl_shared>)

@@ -69,6 +69,41 @@ HILORL_API hlr_status hilorl_env_step(hilorl_env* env, const double* action, dou
 /* out: spec->metric_count doubles. */
 HILORL_API hlr_status hilorl_env_metrics(hilorl_env* env, double* out);
 
+/* ---- Training, evaluation and synthesis ------------------------------------------------- */
+
+typedef struct hilorl_trainer hilorl_trainer;
+
+/* Flags for hilorl_trainer_create. */
+#define HILORL_TRAIN_NO_JOINT 1u /* stop after planner training (HiLoRL*) */
+#define HILORL_TRAIN_FLAT 2u     /* the flat baseline instead of the hierarchy */
+#define HILORL_TRAIN_RESUME 4u   /* continue from out_dir's checkpoint */
+
+/* Called after every training epoch (on the thread that called hilorl_trainer_run). */
+typedef void (*hilorl_progress_fn)(void* user, const char* stage, uint32_t epoch, uint32_t epochs,
+                                   uint64_t env_steps, double success);
+
+/* A trainer for a new run: env_id selects the embedded preset (NULL = the config's env),
+ * config_json overrides keys (NULL or "" = none; unknown keys are errors), out_dir is the run
+ * directory. NULL on failure (reason in hilorl_runtime_last_error). */
+HILORL_API hilorl_trainer* hilorl_trainer_create(hilorl_runtime* rt, const char* env_id, const char* config_json,
+                                                 const char* out_dir, uint32_t flags);
+/* A trainer over a finished (or checkpointed) run directory, for evaluation and synthesis. */
+HILORL_API hilorl_trainer* hilorl_trainer_open(hilorl_runtime* rt, const char* run_dir);
+HILORL_API void hilorl_trainer_destroy(hilorl_trainer* t);
+HILORL_API const char* hilorl_trainer_last_error(const hilorl_trainer* t);
+HILORL_API hlr_status hilorl_trainer_set_progress(hilorl_trainer* t, hilorl_progress_fn fn, void* user);
+/* Run the remaining stages and the final evaluation. The evaluation is then in
+ * hilorl_trainer_result_json. */
+HILORL_API hlr_status hilorl_trainer_run(hilorl_trainer* t);
+/* Evaluate over `episodes` seeded episodes (deterministic decisions). */
+HILORL_API hlr_status hilorl_trainer_evaluate(hilorl_trainer* t, uint32_t episodes);
+/* Synthesise the automaton from `traces` traces, replay it over `replay_episodes`, and write
+ * the files into out_dir (NULL = <run>/automaton). */
+HILORL_API hlr_status hilorl_trainer_synthesise(hilorl_trainer* t, uint32_t traces, uint32_t replay_episodes,
+                                                const char* out_dir);
+/* The JSON result of the last run / evaluate / synthesise call; valid until the next call. */
+HILORL_API const char* hilorl_trainer_result_json(const hilorl_trainer* t);
+
 #ifdef __cplusplus
 }
 #endif
