@@ -75,12 +75,13 @@ json env_preset(const std::string& env_id) {
     return json::parse(R"({
       "env": {"id": ")" + env_id + R"("},
       "volley": 5,
-      "planner": {"config": {"depth": 3}},
-      "policy": {"config": {"actor_hidden": [256, 256], "critic_hidden": [256, 256], "batch_size": 256, "gamma": 0.95, "actor_lr": 0.0001, "critic_lr": 0.0001, "buffer_size": 200000}},
-      "pretrain": {"steps": 30000, "episode_steps": 50, "eval_every": 5000, "success": 0.8},
-      "planner_training": {"epochs": 30, "episodes": 16},
+      "planner": {"config": {"depth": 3, "temperature_decay": 0.97, "temperature_min": 0.05}},
+      "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "gamma": 0.95, "buffer_size": 200000}},
+      "pretrain": {"steps": 10000, "episode_steps": 50, "eval_every": 2000, "success": 0.9},
+      "planner_training": {"epochs": 40, "episodes": 16},
       "joint": {"epochs": 10, "episodes": 8},
-      "eval": {"episodes": 300}
+      "eval": {"episodes": 300},
+      "automaton": {"traces": 1000}
     })");
   return json::object();
 }
