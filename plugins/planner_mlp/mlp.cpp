@@ -130,6 +130,7 @@ class MlpPlanner final : public hilorl::sdk::Planner {
   std::vector<uint8_t> save() const override {
     bound_check("save");
     hilorl::sdk::Writer w;
+    w.bytes.reserve(64 + net_.size() * sizeof(double));  // one allocation
     w.put(kMagic), w.put(kVersion), w.put(inputs_), w.put(options_), w.put(restarts_);
     net_.save(w);
     w.put(nn::fnv1a(w.bytes.data(), w.bytes.size()));
