@@ -259,11 +259,18 @@ TEST(Skills, ScriptedControllersReachEachDoneTest) {
       double reward_sum = 0;
       for (int t = 0; t < 60 && !done; ++t) {
         double goal = v_start;
-        if (skill == kAccelerate) goal = 30;
+        if (skill == kAccelerate) {
+          goal = 30;
+          if (o[obs::kAhead] > 0.5) {
+            const double vf = o[obs::kAhead + 3], gap = o[obs::kAhead + 1] * kXUnit - 5;
+            goal = std::max(0.0, std::min(goal, vf + (gap - 10 - vf) / 2));
+          }
+        }
         if (skill == kDecelerate) {
           goal = 20;
           if (o[obs::kAhead] > 0.5 && o[obs::kAhead + 1] * kXUnit <= 60) goal = std::min(goal, o[obs::kAhead + 3] - 2);
         }
+        if (skill == kAccelerate || skill == kDecelerate) EXPECT_NEAR(goal, sim.skill_goal_speed(skill), 1e-9) << skill_name(skill);
         const StepOut r = sim.step(drivers::clamp1((goal - o[3]) / 5), drivers::steer_to(o, target_y));
         sim.observe(o);
         double rew;
@@ -297,6 +304,25 @@ TEST(Skills, StartStatesAndRewardShape) {
   sim.refresh();
   sim.skill_status(kMergeRight, &r1, &d);
   EXPECT_GT(r1, r0);
+  // Accelerate aims at 30 m/s on a free road and is capped behind a slower car: a car 50 m
+  // ahead (centre to centre) at 22 m/s gives 22 + (45 - 10 - 22) / 2 = 28.5 m/s.
+  sim.skill_reset(kAccelerate, 9);
+  {
+    auto& v = sim.vehicles();
+    v.resize(1);
+    Vehicle f = v[0];
+    f.is_ego = 0;
+    f.x += 50, f.speed = 22, f.heading = 0;
+    v.push_back(f);
+    sim.refresh();
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 28.5, 1e-9);
+    v[1].x = v[0].x + 20;  // too close: the goal drops below the car's speed
+    sim.refresh();
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 22 + (15 - 10 - 22) / 2.0, 1e-9);
+    v.resize(1);
+    sim.refresh();
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 30, 1e-9);
+  }
   // Same seed, same start.
   sim.skill_reset(kAccelerate, 9);
   const auto a = sim.save();
@@ -343,4 +369,43 @@ TEST(Performance, StepsDoNotAllocateAfterWarmUp) {
     sim.step(drivers::idm_action(o, 25), 0);
   }
   EXPECT_EQ(g_allocs.load() - before, 0u);
+}
+
+TEST(Steering, LateralSpeedModeTracksTheCommand) {
+  Config c;
+  c.steering_mode = SteeringMode::LateralSpeed;
+  Sim sim(c);
+  sim.reset(5);
+  auto& v = sim.vehicles();
+  v.resize(1);  // a free road
+  v[0].y = 4.0, v[0].heading = 0, v[0].speed = 25;
+  sim.refresh();
+  for (int t = 0; t < 5; ++t) sim.step(0, 0);  // zero command: straight on
+  EXPECT_NEAR(sim.ego().y, 4.0, 1e-12);
+  EXPECT_NEAR(sim.ego().heading, 0.0, 1e-12);
+  const double y0 = sim.ego().y;
+  for (int t = 0; t < 5; ++t) sim.step(0, 1);  // +4 m/s to the right for 1 s, minus the heading lag
+  const double moved = sim.ego().y - y0;
+  EXPECT_GT(moved, 2.5);
+  EXPECT_LT(moved, 4.0);
+  EXPECT_NEAR(sim.ego().heading, std::asin(4.0 / 25), 0.03);
+  // Save mid-manoeuvre: the held command is part of the state.
+  const auto blob = sim.save();
+  auto run = [&](Sim& s) {
+    for (int t = 0; t < 15; ++t) {
+      double o[kObsDim];
+      s.observe(o);
+      const double ey = o[obs::kEgo + 2] - 8.0;  // lane 2's centre
+      s.step(0, drivers::clamp1(-ey / 2));
+    }
+    return s.ego();
+  };
+  Sim other(c);
+  other.restore(blob.data(), blob.size());
+  const Vehicle a = run(sim), b = run(other);
+  EXPECT_EQ(a.y, b.y);
+  EXPECT_EQ(a.heading, b.heading);
+  EXPECT_NEAR(a.y, 8.0, 0.1);  // a proportional command settles on the lane centre
+  EXPECT_NEAR(a.heading, 0.0, 0.01);
+  EXPECT_FALSE(sim.episode_crashed());
 }

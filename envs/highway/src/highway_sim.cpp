@@ -76,6 +76,8 @@ void Config::validate() const {
   need_range("steering_range", steering_range);
   if (steering_range[0] <= -kPi / 2 || steering_range[1] >= kPi / 2)
     throw ConfigError("steering_range", "must lie within (-pi/2, pi/2)");
+  need_finite("lateral_speed_max", lateral_speed_max);
+  if (!(lateral_speed_max > 0)) throw ConfigError("lateral_speed_max", "must be > 0");
   need_range("ego_speed_range", ego_speed_range);
   if (ego_speed_range[0] < k::kMinSpeed || ego_speed_range[1] > k::kMaxSpeed)
     throw ConfigError("ego_speed_range", "must lie within [-40, 40]");
@@ -227,6 +229,7 @@ void Sim::begin_episode() {
   steps_ = 0;
   crashed_ = offroad_ = success_ = passed_ = false;
   sum_speed_ = sum_forward_ = 0;
+  ego_lateral_command_ = 0;
   x_start_ = v_[0].x;
   start_lane_ = v_[0].lane;
   const int32_t l = v_[0].lane;
@@ -404,6 +407,19 @@ double Sim::idm_steering_tan(int32_t i, int32_t lane) const {
   return clampd(t, -k::kMaxSteeringTan, k::kMaxSteeringTan);
 }
 
+double Sim::ego_lateral_steering_tan() const {
+  // The steering controller above with the lateral-speed command in place of the lane loop:
+  // the heading tracks asin(v_lat / v) with time constant kTauHeading, so the lateral position
+  // integrates the command (first order), which a learner can control; raw steering at 25 m/s
+  // is a double integrator that turns the car by ~0.9 rad in one 0.2 s step at full deflection.
+  const Vehicle& c = v_[0];
+  const double heading_ref = std::asin(clampd(ego_lateral_command_ / not_zero(c.speed), -1, 1));
+  const double heading_rate_command = k::kKpHeading * wrap_to_pi(clampd(heading_ref, -kPi / 4, kPi / 4) - c.heading);
+  const double s = clampd(k::kLength / 2 / not_zero(c.speed) * heading_rate_command, -1, 1);
+  const double t = std::abs(s) < 1 ? 2 * s / std::sqrt(1 - s * s) : std::copysign(k::kMaxSteeringTan, s);
+  return clampd(t, std::tan(cfg_.steering_range[0]), std::tan(cfg_.steering_range[1]));
+}
+
 void Sim::idm_act(int32_t i) {
   Vehicle& c = v_[i];
   if (c.crashed) return;
@@ -481,6 +497,7 @@ void Sim::frame() {
   if (profiling_) t0 = Clock::now();
   for (int32_t i = 0; i < n; ++i)
     if (!v_[i].is_ego) idm_act(i);
+  if (cfg_.steering_mode == SteeringMode::LateralSpeed) v_[0].steer_tan = ego_lateral_steering_tan();
   if (profiling_) t1 = Clock::now();
   for (auto& c : v_) {
     move(c, dt_);
@@ -509,7 +526,12 @@ bool Sim::ego_on_road() const {
 
 StepOut Sim::step(double accel_action, double steer_action) {
   const auto lmap = [](double u, const double r[2]) { return r[0] + (u + 1) * 0.5 * (r[1] - r[0]); };
-  set_ego_action(lmap(accel_action, cfg_.acceleration_range), lmap(steer_action, cfg_.steering_range));
+  if (cfg_.steering_mode == SteeringMode::LateralSpeed) {
+    ego_lateral_command_ = steer_action * cfg_.lateral_speed_max;
+    set_ego_action(lmap(accel_action, cfg_.acceleration_range), 0.0);  // frame() steers
+  } else {
+    set_ego_action(lmap(accel_action, cfg_.acceleration_range), lmap(steer_action, cfg_.steering_range));
+  }
   for (int32_t f = 0; f < frames_; ++f) frame();
   time_ += 1.0 / cfg_.policy_frequency;
   ++steps_;

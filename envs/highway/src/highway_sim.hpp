@@ -17,6 +17,9 @@ namespace highway {
 
 enum class Scenario : uint32_t { Highway = 0, Overtake = 1 };
 enum class ObsKind : uint32_t { Relational = 0, Kinematics = 1 };
+// How action[1] drives the ego: a steering angle (highway-env), or a lateral-speed command that
+// the ego's own heading controller (the IDM cars' one) turns into steering.
+enum class SteeringMode : uint32_t { Angle = 0, LateralSpeed = 1 };
 
 // A bad configuration value; `key` names the config key.
 struct ConfigError : std::invalid_argument {
@@ -46,6 +49,8 @@ struct Config {
   bool other_vehicles_check_collisions = true;
   double acceleration_range[2] = {-5, 5};
   double steering_range[2] = {-0.7853981633974483, 0.7853981633974483};
+  SteeringMode steering_mode = SteeringMode::Angle;
+  double lateral_speed_max = 4;  // m/s for action[1] = +-1 in lateral_speed mode
   double ego_speed_range[2] = {0, 40};  // the ego does not reverse on a highway
   double lane_width = 4;
   double road_length = 10000;
@@ -132,7 +137,9 @@ class Sim {
   // Nearest car ahead (s >= own s) and behind (s < own s) among the cars in `lane`.
   std::pair<int32_t, int32_t> neighbours(int32_t i, int32_t lane) const;
   double idm_steering_tan(int32_t i, int32_t lane) const;  // tan of the controller's steering
+  double ego_lateral_steering_tan() const;  // lateral_speed mode: steering for the held command
   bool ego_on_road() const;
+  double skill_goal_speed(uint32_t skill) const;  // m/s: the speed term's goal of a skill now
   bool episode_crashed() const { return crashed_; }
   uint32_t steps() const { return steps_; }
   void set_profiling(bool on) { profiling_ = on; }
@@ -160,7 +167,6 @@ class Sim {
   void kinematics(double* out) const;
   void tail(double* out) const;
   void clear_around(int32_t lane, double x_from, double x_to);
-  double skill_goal_speed(uint32_t skill) const;
 
   Config cfg_;
   double dt_;
@@ -180,6 +186,7 @@ class Sim {
   int32_t overtake_car_ = -1;
   int32_t skill_lane_[kSkillCount] = {0, 0, 0, 0};
   double skill_speed_[kSkillCount] = {0, 0, 0, 0};
+  double ego_lateral_command_ = 0;  // m/s, lateral_speed mode (held for the policy step)
   bool profiling_ = false;
   Profile prof_;
 };

@@ -33,6 +33,8 @@ const char* const kDefaults = R"({
   "other_vehicles_check_collisions": true,
   "acceleration_range": [-5, 5],
   "steering_range": [-0.7853981633974483, 0.7853981633974483],
+  "steering_mode": "angle",
+  "lateral_speed_max": 4,
   "ego_speed_range": [0, 40],
   "lane_width": 4,
   "road_length": 10000,
@@ -116,6 +118,9 @@ highway::Config parse(const sdk::Config& c) {
   h.other_vehicles_check_collisions = boolean(c, "other_vehicles_check_collisions");
   range2(c, "acceleration_range", h.acceleration_range);
   range2(c, "steering_range", h.steering_range);
+  h.steering_mode = choice(c, "steering_mode", {"angle", "lateral_speed"}) == "lateral_speed" ? highway::SteeringMode::LateralSpeed
+                                                                                             : highway::SteeringMode::Angle;
+  h.lateral_speed_max = number(c, "lateral_speed_max");
   range2(c, "ego_speed_range", h.ego_speed_range);
   h.lane_width = number(c, "lane_width");
   h.road_length = number(c, "road_length");

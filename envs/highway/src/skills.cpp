@@ -46,8 +46,11 @@ void Sim::skill_reset(uint32_t skill, uint64_t seed) {
   if (skill == kMergeRight) hi = lanes - 2;
   const int32_t lane = lo + static_cast<int32_t>(rng_.below(static_cast<uint32_t>(hi - lo + 1)));
   Vehicle& e = v_[0];
-  e.y = lane_y(lane) + rng_.uniform(-0.5, 0.5);
-  e.heading = rng_.uniform(-0.03, 0.03);
+  // Lane keepers start off-centre and turned (as after a merge, when a planner hands over to
+  // them); merges start near the centre.
+  const bool keeper = skill == kAccelerate || skill == kDecelerate;
+  e.y = lane_y(lane) + (keeper ? rng_.uniform(-1.2, 1.2) : rng_.uniform(-0.5, 0.5));
+  e.heading = keeper ? rng_.uniform(-0.15, 0.15) : rng_.uniform(-0.03, 0.03);
   if (skill == kAccelerate)
     e.speed = rng_.uniform(15, 25);
   else if (skill == kDecelerate)
@@ -58,7 +61,7 @@ void Sim::skill_reset(uint32_t skill, uint64_t seed) {
   refresh();
   // Clear the stretch the skill needs so its episodes start safe (traffic elsewhere stays).
   const double x = e.x;
-  if (skill == kAccelerate) clear_around(lane, x - 20, x + 100);
+  if (skill == kAccelerate) clear_around(lane, x - 20, x + 40);  // slower cars beyond 40 m teach the cap
   if (skill == kDecelerate) clear_around(lane, x - 20, x + 25);
   if (skill == kMergeLeft || skill == kMergeRight) {
     const int32_t target = skill == kMergeLeft ? lane - 1 : lane + 1;
@@ -78,7 +81,19 @@ void Sim::skill_reset(uint32_t skill, uint64_t seed) {
 double Sim::skill_goal_speed(uint32_t skill) const {
   const Vehicle& e = v_[0];
   const double vmax = cfg_.ego_speed_range[1], vmin = cfg_.ego_speed_range[0];
-  if (skill == kAccelerate) return std::min(cfg_.reward_speed_range[1], vmax);
+  if (skill == kAccelerate) {
+    // The highest safe speed: the top of the reward range, capped near a car ahead so that it is
+    // closed on at most (gap - safe gap) / 2 s faster than its speed (safe gap: 10 m + 1 s). An
+    // option that runs into the car ahead is useless to a planner that decides once a volley.
+    double goal = std::min(cfg_.reward_speed_range[1], vmax);
+    const int32_t f = front_in(0, e.lane);
+    if (f >= 0) {
+      const double vf = v_[f].speed * std::cos(v_[f].heading);
+      const double gap = v_[f].x - e.x - k::kLength;
+      goal = std::min(goal, vf + (gap - 10 - vf) / 2);
+    }
+    return std::max(goal, vmin);
+  }
   if (skill == kDecelerate) {
     double goal = cfg_.reward_speed_range[0];
     const int32_t f = front_in(0, e.lane);
@@ -100,6 +115,10 @@ void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
   const double dv = forward - goal;
   double r = -std::min(std::abs(ey) / cfg_.lane_width, 1.5) - 0.5 * std::min(std::abs(psi) / 0.2, 1.0);
   bool ok = std::abs(ey) <= 0.1 * cfg_.lane_width && std::abs(psi) <= 0.05;
+  // A merge is done once the car is well inside the target lane, whatever its heading: the
+  // observation cannot tell the target lane's centre from the start lane's, so a settled stop
+  // there is not learnable without memory, and a lane keeper takes over after a merge anyway.
+  if (skill == kMergeLeft || skill == kMergeRight) ok = e.lane == lane && std::abs(ey) <= 0.25 * cfg_.lane_width;
   if (skill == kAccelerate) {
     r -= std::min(std::abs(dv) / 10, 1.0);
     ok = ok && std::abs(dv) <= 1.0;

@@ -12,7 +12,7 @@ namespace highway {
 namespace {
 
 constexpr uint32_t kMagic = 0x31595748;  // "HWY1"
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;
 
 struct Out {
   std::vector<uint8_t> b;
@@ -51,6 +51,7 @@ uint64_t fingerprint(const Config& c) {
   f(c.high_speed_reward), f(c.reward_speed_range[0]), f(c.reward_speed_range[1]), u(c.normalize_reward);
   u(c.offroad_terminal), u(c.other_vehicles_check_collisions), f(c.acceleration_range[0]), f(c.acceleration_range[1]);
   f(c.steering_range[0]), f(c.steering_range[1]), f(c.ego_speed_range[0]), f(c.ego_speed_range[1]);
+  u(static_cast<uint32_t>(c.steering_mode)), f(c.lateral_speed_max);
   f(c.lane_width), f(c.road_length), f(c.speed_limit), f(c.perception_distance);
   f(c.overtake_distance_range[0]), f(c.overtake_distance_range[1]), f(c.overtake_speed_range[0]);
   f(c.overtake_speed_range[1]), f(c.success_reward), u(c.terminate_on_success);
@@ -66,6 +67,7 @@ std::vector<uint8_t> Sim::save() const {
   o.put(time_), o.put(steps_);
   o.put<uint8_t>(crashed_), o.put<uint8_t>(offroad_), o.put<uint8_t>(success_), o.put<uint8_t>(passed_);
   o.put(sum_speed_), o.put(sum_forward_), o.put(x_start_), o.put(start_lane_), o.put(overtake_car_);
+  o.put(ego_lateral_command_);
   for (uint32_t s = 0; s < kSkillCount; ++s) o.put(skill_lane_[s]), o.put(skill_speed_[s]);
   o.put<uint32_t>(static_cast<uint32_t>(v_.size()));
   for (const Vehicle& c : v_) {
@@ -94,6 +96,7 @@ void Sim::restore(const uint8_t* data, size_t size) {
   const bool crashed = in.get<uint8_t>(), offroad = in.get<uint8_t>(), success = in.get<uint8_t>(), passed = in.get<uint8_t>();
   const double sum_speed = in.get<double>(), sum_forward = in.get<double>(), x_start = in.get<double>();
   const int32_t start_lane = in.get<int32_t>(), car = in.get<int32_t>();
+  const double lateral_command = in.get<double>();
   int32_t sl[kSkillCount];
   double ss[kSkillCount];
   for (uint32_t k = 0; k < kSkillCount; ++k) sl[k] = in.get<int32_t>(), ss[k] = in.get<double>();
@@ -128,6 +131,7 @@ void Sim::restore(const uint8_t* data, size_t size) {
   time_ = time, steps_ = steps;
   crashed_ = crashed, offroad_ = offroad, success_ = success, passed_ = passed;
   sum_speed_ = sum_speed, sum_forward_ = sum_forward, x_start_ = x_start, start_lane_ = start_lane, overtake_car_ = car;
+  ego_lateral_command_ = lateral_command;
   for (uint32_t k = 0; k < kSkillCount; ++k) skill_lane_[k] = sl[k], skill_speed_[k] = ss[k];
   v_ = std::move(vs);
   order_ = std::move(order);
