@@ -4,6 +4,7 @@
 #include "cli.hpp"
 #include "hilorl/core/report.hpp"
 #include "hilorl/core/rng.hpp"
+#include "hilorl/core/volley.hpp"
 
 namespace hilorl::cli {
 

@@ -15,6 +15,8 @@
 
 #include "hilorl/core/checkpoint.hpp"
 #include "hilorl/core/error.hpp"
+#include "hilorl/core/hierarchy.hpp"
+#include "hilorl/core/volley.hpp"
 
 namespace hilorl {
 
@@ -198,6 +200,7 @@ struct Stage {
   std::string name;
   std::map<std::string, Series> series;  // by column
   std::vector<std::string> order;        // columns in CSV order that have values
+  size_t rows = 0;
 };
 
 // Round numbers for axis ticks: 1, 2 or 5 times a power of ten.
@@ -237,7 +240,8 @@ std::string line_plot(const std::string& title, const Series& s) {
          "\" class=\"grid\"/><text x=\"" + num(L - 4) + "\" y=\"" + num(Y(v) + 3) + "\" text-anchor=\"end\" class=\"tk\">" +
          fmt(v) + "</text>";
   for (double v : nice_ticks(x0, x1, 4))
-    o += "<text x=\"" + num(X(v)) + "\" y=\"" + num(H - B + 12) + "\" text-anchor=\"middle\" class=\"tk\">" + fmt(v) + "</text>";
+    o += "<text x=\"" + num(X(v)) + "\" y=\"" + num(H - B + 12) + "\" text-anchor=\"" +
+         (X(v) > W - R - 12 ? "end" : "middle") + "\" class=\"tk\">" + fmt(v) + "</text>";
   o += "<text x=\"" + num(W - R) + "\" y=\"" + num(H - 4) + "\" text-anchor=\"end\" class=\"tk\">env steps</text>";
   std::string pts;
   for (auto [x, y] : s.pts) pts += num(X(x)) + "," + num(Y(y)) + " ";
@@ -282,7 +286,7 @@ std::string curves_section(const std::string& run_dir, std::vector<std::string>&
     auto x = value(c_steps);
     if (!x) throw Error(path + " line " + std::to_string(ln) + ": empty env_steps");
     auto it = std::find_if(stages.begin(), stages.end(), [&](const Stage& s) { return s.name == cells[c_stage]; });
-    if (it == stages.end()) it = stages.insert(stages.end(), Stage{cells[c_stage], {}, {}});
+    if (it == stages.end()) it = stages.insert(stages.end(), Stage{cells[c_stage], {}, {}, 0});
     for (size_t c = 0; c < cols.size(); ++c) {
       if (c == c_stage || c == c_steps || c == c_epoch || c == c_eps) continue;
       auto v = value(c);
@@ -291,16 +295,16 @@ std::string curves_section(const std::string& run_dir, std::vector<std::string>&
       if (s.pts.empty()) it->order.push_back(cols[c]);
       s.pts.emplace_back(*x, *v);
     }
+    ++it->rows;
     ++rows;
   }
   if (rows == 0) return note("No learning curves yet: " + path + " has no rows.");
   std::string o;
   for (const Stage& st : stages) {
     stage_names.push_back(st.name);
-    size_t n = 0;
-    for (const auto& c : st.order) n = std::max(n, st.series.at(c).pts.size());
+    const size_t n = st.rows;
     o += "<section class=\"stage\"><h3>" + html_escape(st.name) + " <span class=\"dim\">(" + std::to_string(n) +
-         " epochs)</span></h3>\n<div class=\"plots\">";
+         (n == 1 ? " epoch" : " epochs") + ")</span></h3>\n<div class=\"plots\">";
     for (const auto& c : st.order) o += line_plot(c, st.series.at(c));
     o += "</div></section>\n";
   }

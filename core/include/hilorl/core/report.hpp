@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "hilorl/core/hierarchy.hpp"
-#include "hilorl/core/volley.hpp"
-
 namespace hilorl {
+
+class Hierarchy;      // hierarchy.hpp
+struct VolleyParams;  // volley.hpp
 
 struct ReportFrame {
   uint32_t step = 0;   // environment steps taken before this frame
