@@ -27,9 +27,10 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/archive")
 set(HILORL_PLUGIN_OUTPUT_DIR "${CMAKE_BINARY_DIR}/${HILORL_PLUGIN_SUBDIR}")
 
 add_compile_options(-Wall -Wextra)
-# GCC 12 reports false -Wrestrict positives inside std::string concatenation (GCC bug 105329).
+# GCC 12 reports false -Wrestrict / -Wstringop-overflow positives inside inlined std::string and
+# std::vector code (GCC bugs 105329, 106199).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wno-restrict>)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wno-restrict> $<$<COMPILE_LANGUAGE:CXX>:-Wno-stringop-overflow>)
 endif()
 if(HILORL_WERROR)
   add_compile_options(-Werror)
