@@ -135,6 +135,15 @@ std::string fmt(double v) {
   return b;
 }
 
+// An axis tick: thousands and millions of steps read better as 25k and 1.2M than as 2.5e+04.
+std::string tick(double v) {
+  char b[32];
+  if (std::abs(v) >= 1e6) std::snprintf(b, sizeof b, "%gM", std::round(v / 1e3) / 1e3);
+  else if (std::abs(v) >= 1e4) std::snprintf(b, sizeof b, "%gk", std::round(v) / 1e3);
+  else return fmt(v);
+  return b;
+}
+
 std::string num(double v) {  // an SVG coordinate
   char b[32];
   std::snprintf(b, sizeof b, "%.1f", v);
@@ -238,10 +247,10 @@ std::string line_plot(const std::string& title, const Series& s) {
   for (double v : nice_ticks(y0, y1, 4))
     o += "<line x1=\"" + num(L) + "\" x2=\"" + num(W - R) + "\" y1=\"" + num(Y(v)) + "\" y2=\"" + num(Y(v)) +
          "\" class=\"grid\"/><text x=\"" + num(L - 4) + "\" y=\"" + num(Y(v) + 3) + "\" text-anchor=\"end\" class=\"tk\">" +
-         fmt(v) + "</text>";
+         tick(v) + "</text>";
   for (double v : nice_ticks(x0, x1, 4))
     o += "<text x=\"" + num(X(v)) + "\" y=\"" + num(H - B + 12) + "\" text-anchor=\"" +
-         (X(v) > W - R - 12 ? "end" : "middle") + "\" class=\"tk\">" + fmt(v) + "</text>";
+         (X(v) > W - R - 12 ? "end" : "middle") + "\" class=\"tk\">" + tick(v) + "</text>";
   o += "<text x=\"" + num(W - R) + "\" y=\"" + num(H - 4) + "\" text-anchor=\"end\" class=\"tk\">env steps</text>";
   std::string pts;
   for (auto [x, y] : s.pts) pts += num(X(x)) + "," + num(Y(y)) + " ";

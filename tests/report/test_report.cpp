@@ -225,3 +225,15 @@ TEST(Report, FramesSpreadOverOneEvaluationEpisode) {
   EXPECT_EQ(count(h, "<img class=\"frame\""), 6u);
   fs::remove_all(o.out_dir);
 }
+
+TEST(Report, AxisTicksAreRoundNumbers) {
+  std::string dir = temp_dir("ticks");
+  put(dir + "/metrics.csv", "stage,epoch,env_steps,episodes,mean_return\nplanner,1,20000,1,0\nplanner,2,30000,2,1\n");
+  std::string h = build_report_html(dir, {});
+  // x: 20000..30000 in steps of 5000, shown as thousands; y: 0..1 in steps of 0.5 (gridlines).
+  for (const char* t : {">20k</text>", ">25k</text>", ">30k</text>", ">0.5</text>", ">1</text>"})
+    EXPECT_NE(h.find(t), std::string::npos) << t;
+  EXPECT_EQ(count(h, "class=\"grid\""), 3u);
+  EXPECT_NE(h.find("(2 epochs)"), std::string::npos);
+  fs::remove_all(dir);
+}
