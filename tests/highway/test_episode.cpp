@@ -408,4 +408,14 @@ TEST(Steering, LateralSpeedModeTracksTheCommand) {
   EXPECT_NEAR(a.y, 8.0, 0.1);  // a proportional command settles on the lane centre
   EXPECT_NEAR(a.heading, 0.0, 0.01);
   EXPECT_FALSE(sim.episode_crashed());
+
+  // Road-edge assist: a full command towards a missing lane keeps the car on the road.
+  Sim edge(c);
+  edge.reset(5);
+  edge.vehicles().resize(1);
+  edge.vehicles()[0].y = 0.0, edge.vehicles()[0].heading = 0;
+  edge.refresh();
+  for (int t = 0; t < 25; ++t) EXPECT_FALSE(edge.step(0, -1).terminated) << t;
+  EXPECT_TRUE(edge.ego_on_road());
+  EXPECT_GT(edge.ego().y, -0.5);
 }

@@ -413,7 +413,12 @@ double Sim::ego_lateral_steering_tan() const {
   // integrates the command (first order), which a learner can control; raw steering at 25 m/s
   // is a double integrator that turns the car by ~0.9 rad in one 0.2 s step at full deflection.
   const Vehicle& c = v_[0];
-  const double heading_ref = std::asin(clampd(ego_lateral_command_ / not_zero(c.speed), -1, 1));
+  // Road-edge assist: the command cannot push the car beyond the outer lanes' centres (it is
+  // limited to closing the distance to them in 0.5 s), so a merge towards a missing lane
+  // keeps the car on the road instead of ending the episode.
+  const double y_lo = lane_y(0), y_hi = lane_y(cfg_.lanes_count - 1);
+  const double command = clampd(ego_lateral_command_, (y_lo - c.y) / 0.5, (y_hi - c.y) / 0.5);
+  const double heading_ref = std::asin(clampd(command / not_zero(c.speed), -1, 1));
   const double heading_rate_command = k::kKpHeading * wrap_to_pi(clampd(heading_ref, -kPi / 4, kPi / 4) - c.heading);
   const double s = clampd(k::kLength / 2 / not_zero(c.speed) * heading_rate_command, -1, 1);
   const double t = std::abs(s) < 1 ? 2 * s / std::sqrt(1 - s * s) : std::copysign(k::kMaxSteeringTan, s);

@@ -121,7 +121,13 @@ void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
   if (skill == kMergeLeft || skill == kMergeRight) ok = e.lane == lane && std::abs(ey) <= 0.25 * cfg_.lane_width;
   if (skill == kAccelerate) {
     r -= std::min(std::abs(dv) / 10, 1.0);
-    ok = ok && std::abs(dv) <= 1.0;
+    // Done only at a settled goal: the free-road speed, or following the car ahead at its speed
+    // (goal = its speed at the safe gap). Ending on a transient goal would end the episodes
+    // before the option ever has to brake for a slower car.
+    const int32_t f = front_in(0, e.lane);
+    const bool free_road = goal >= std::min(cfg_.reward_speed_range[1], cfg_.ego_speed_range[1]) - 1e-9;
+    const bool following = f >= 0 && std::abs(goal - v_[f].speed * std::cos(v_[f].heading)) <= 1.0;
+    ok = ok && std::abs(dv) <= 1.0 && (free_road || following);
   } else if (skill == kDecelerate) {
     r -= std::min(std::max(dv, 0.0) / 10 + std::max(-dv, 0.0) / 20, 1.0);  // overshooting costs less
     ok = ok && dv <= 0.5;
