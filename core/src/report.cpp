@@ -482,7 +482,7 @@ svg.plot .ln{fill:none;stroke:#2c6db5;stroke-width:1.6}svg.plot .pn{fill:#2c6db5
 svg.plot .pt{font-size:12px;font-weight:600}svg.plot .tk{font-size:9px;fill:#555}
 .figure{overflow-x:auto;margin:8px 0}.figure svg{max-width:100%;height:auto}
 .frames{display:flex;flex-wrap:wrap;gap:10px}figure{margin:0;border:1px solid #ddd;padding:4px}
-img.frame{display:block;max-width:380px;max-height:380px}figcaption{font-size:.85em;color:#555;text-align:center}
+figure{max-width:100%}img.frame{display:block;max-width:min(100%,1000px);max-height:420px}figcaption{font-size:.85em;color:#555;text-align:center}
 pre{background:#f7f7f7;padding:10px;overflow-x:auto;font-size:.85em}
 )";
 
