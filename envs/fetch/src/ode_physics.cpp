@@ -1,6 +1,7 @@
 // The Physics interface on ODE (double precision, QuickStep solver).
 #include <ode/ode.h>
 
+#include <mutex>
 #include <stdexcept>
 #include <vector>
 
@@ -9,12 +10,20 @@
 namespace hilorl::fetch {
 namespace {
 
+// ODE's library initialisation is reference-counted but not thread-safe: guard it here.
+std::mutex g_ode_mutex;
+int g_ode_users = 0;
+
 class OdePhysics final : public Physics {
  public:
-  OdePhysics() { dInitODE2(0); }  // reference-counted by ODE
+  OdePhysics() {
+    std::lock_guard<std::mutex> lock(g_ode_mutex);
+    if (g_ode_users++ == 0) dInitODE2(0);
+  }
   ~OdePhysics() override {
     destroy();
-    dCloseODE();
+    std::lock_guard<std::mutex> lock(g_ode_mutex);
+    if (--g_ode_users == 0) dCloseODE();
   }
   const char* engine() const override { return "ode"; }
 
@@ -22,6 +31,10 @@ class OdePhysics final : public Physics {
     destroy();
     dAllocateODEDataForThread(dAllocateMaskAll);
     world_ = dWorldCreate();
+    // Each world steps with its own threading implementation: ODE's default one is a shared
+    // object, and two worlds stepping on two threads corrupt its job list.
+    threading_ = dThreadingAllocateSelfThreadedImplementation();
+    dWorldSetStepThreadingImplementation(world_, dThreadingImplementationGetFunctions(threading_), threading_);
     space_ = dSimpleSpaceCreate(nullptr);  // five geoms: a simple space beats a hash space
     group_ = dJointGroupCreate(0);
     dWorldSetGravity(world_, 0, 0, p.gravity);
@@ -166,13 +179,18 @@ class OdePhysics final : public Physics {
   void destroy() {
     if (group_) dJointGroupDestroy(group_);
     if (space_) dSpaceDestroy(space_);  // destroys its geoms (cleanup mode on by default)
-    if (world_) dWorldDestroy(world_);  // destroys bodies and joints
-    group_ = nullptr, space_ = nullptr, world_ = nullptr;
+    if (world_) {
+      dWorldSetStepThreadingImplementation(world_, nullptr, nullptr);
+      dWorldDestroy(world_);  // destroys bodies and joints
+    }
+    if (threading_) dThreadingFreeImplementation(threading_);
+    group_ = nullptr, space_ = nullptr, world_ = nullptr, threading_ = nullptr;
     boxes_.clear();
     sliders_.clear();
   }
 
   dWorldID world_ = nullptr;
+  dThreadingImplementationID threading_ = nullptr;
   dSpaceID space_ = nullptr;
   dJointGroupID group_ = nullptr;
   std::vector<Box> boxes_;
