@@ -270,7 +270,9 @@ TEST(Skills, ScriptedControllersReachEachDoneTest) {
           goal = 20;
           if (o[obs::kAhead] > 0.5 && o[obs::kAhead + 1] * kXUnit <= 60) goal = std::min(goal, o[obs::kAhead + 3] - 2);
         }
-        if (skill == kAccelerate || skill == kDecelerate) EXPECT_NEAR(goal, sim.skill_goal_speed(skill), 1e-9) << skill_name(skill);
+        if (skill == kAccelerate || skill == kDecelerate) {
+          EXPECT_NEAR(goal, sim.skill_goal_speed(skill), 1e-9) << skill_name(skill);
+        }
         const StepOut r = sim.step(drivers::clamp1((goal - o[3]) / 5), drivers::steer_to(o, target_y));
         sim.observe(o);
         double rew;
