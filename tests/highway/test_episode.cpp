@@ -325,6 +325,41 @@ TEST(Skills, StartStatesAndRewardShape) {
     sim.refresh();
     EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 30, 1e-9);
   }
+  // Most accelerate starts put a slower car 20-60 m ahead in the ego's lane, the rest a clear
+  // 40 m; a closer car costs reward (time gap below 1.5 s) at the same speed error.
+  int close = 0;
+  for (uint64_t seed = 0; seed < 40; ++seed) {
+    sim.skill_reset(kAccelerate, seed);
+    const auto& v = sim.vehicles();
+    double nearest = 1e9, vf = 0;
+    for (size_t i = 1; i < v.size(); ++i)
+      if (v[i].lane == v[0].lane && v[i].x > v[0].x && v[i].x - v[0].x < nearest) nearest = v[i].x - v[0].x, vf = v[i].speed;
+    EXPECT_GE(nearest - 5, 20 - 1e-9) << "seed " << seed;
+    if (nearest - 5 <= 60 && vf < v[0].speed) ++close;
+  }
+  EXPECT_GE(close, 20);
+  EXPECT_LE(close, 38);
+  {
+    sim.skill_reset(kAccelerate, 9);
+    auto& v = sim.vehicles();
+    v.resize(1);
+    v[0].y = 4 * v[0].lane, v[0].heading = 0, v[0].speed = 20;
+    Vehicle f = v[0];
+    f.is_ego = 0, f.speed = 20;
+    f.x = v[0].x + 5 + 40;  // 2 s gap: no time-gap penalty
+    v.push_back(f);
+    sim.refresh();
+    double far_r, near_r;
+    bool dn;
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 25, 1e-9);  // 20 + (40 - 10 - 20) / 2
+    sim.skill_status(kAccelerate, &far_r, &dn);
+    v[1].x = v[0].x + 5 + 15;  // 0.75 s gap: half of 1.5 s, penalty 2 x 0.5
+    sim.refresh();
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 12.5, 1e-9);  // 20 + (15 - 10 - 20) / 2
+    sim.skill_status(kAccelerate, &near_r, &dn);
+    // speed error 7.5 instead of 5 (-0.25) and the time-gap penalty (-1)
+    EXPECT_NEAR(near_r - far_r, -1.25, 1e-9);
+  }
   // Same seed, same start.
   sim.skill_reset(kAccelerate, 9);
   const auto a = sim.save();

@@ -61,7 +61,22 @@ void Sim::skill_reset(uint32_t skill, uint64_t seed) {
   refresh();
   // Clear the stretch the skill needs so its episodes start safe (traffic elsewhere stays).
   const double x = e.x;
-  if (skill == kAccelerate) clear_around(lane, x - 20, x + 40);  // slower cars beyond 40 m teach the cap
+  if (skill == kAccelerate) {
+    clear_around(lane, x - 20, x + 40);  // slower cars beyond 40 m teach the cap
+    // Three quarters of the episodes start with a slower car close ahead (gap 20-60 m, 2-8 m/s slower):
+    // the planner hands over to accelerate right behind cars, so braking to a safe gap has to
+    // be learned, not only the free-road speed-up.
+    if (rng_.below(4) != 0) {
+      clear_around(lane, x + 40, x + 80);  // room for the placed car
+      Vehicle& ego = v_[0];  // clear_around reallocated v_: `e` is stale here
+      ego.speed = std::max(ego.speed, 22.0);
+      const double vf = std::max(12.0, ego.speed - rng_.uniform(2, 8));
+      Vehicle f = make_idm(lane, x + k::kLength + rng_.uniform(20, 60), vf);
+      f.enable_lane_change = 0;  // the lesson is following it, not waiting for it to leave
+      v_.push_back(f);
+      refresh();
+    }
+  }
   if (skill == kDecelerate) clear_around(lane, x - 20, x + 25);
   if (skill == kMergeLeft || skill == kMergeRight) {
     const int32_t target = skill == kMergeLeft ? lane - 1 : lane + 1;
@@ -121,6 +136,13 @@ void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
   if (skill == kMergeLeft || skill == kMergeRight) ok = e.lane == lane && std::abs(ey) <= 0.25 * cfg_.lane_width;
   if (skill == kAccelerate) {
     r -= std::min(std::abs(dv) / 10, 1.0);
+    // Time-gap penalty below 1.5 s (up to -2 at touching): a dense braking signal long before
+    // a crash would teach it; the goal's safe gap (10 m + 1 s) is just outside it.
+    const int32_t fr = front_in(0, e.lane);
+    if (fr >= 0) {
+      const double gap = v_[fr].x - e.x - k::kLength;
+      r -= 2 * std::min(std::max(1.0 - gap / (1.5 * std::max(forward, 1.0)), 0.0), 1.0);
+    }
     // Done only at a settled goal: the free-road speed, or following the car ahead at its speed
     // (goal = its speed at the safe gap). Ending on a transient goal would end the episodes
     // before the option ever has to brake for a slower car.
@@ -135,7 +157,8 @@ void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
     r -= 0.5 * std::min(std::abs(dv) / 10, 1.0);
   }
   if (ok) r += 1;
-  if (crashed_) r = -3, ok = false;
+  // accelerate's crash costs more: it is the only skill that drives into traffic at speed.
+  if (crashed_) r = skill == kAccelerate ? -10 : -3, ok = false;
   *reward = r;
   *done = ok;
 }
