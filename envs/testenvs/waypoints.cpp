@@ -10,6 +10,7 @@
 // Reward: +1 when A is reached (after K with the key), +1 when B is reached after A (success,
 // terminated). Skills: go_to_<w>, each with a shaped reward (progress towards w) and done = w
 // reached.
+#include "hilorl/cpp/rng.hpp"
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -28,17 +29,7 @@ constexpr const char* kDefaults = R"({
   "min_separation": 0.6
 })";
 
-// splitmix64: a tiny, portable, seedable generator (identical numbers on every platform).
-struct Rng {
-  uint64_t s;
-  uint64_t next() {
-    uint64_t z = (s += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * (next() >> 11) * (1.0 / 9007199254740992.0); }
-};
+using Rng = hilorl::sdk::Rng;
 
 class Waypoints final : public Env {
  public:

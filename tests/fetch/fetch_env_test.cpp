@@ -1,4 +1,5 @@
 // The Fetch environment on both engines, through the C ABI of the built plugins.
+#include "hilorl/cpp/rng.hpp"
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -28,16 +29,7 @@ using fetch_test::Policy;
 
 namespace {
 
-struct Rng {
-  uint64_t s;
-  uint64_t next() {
-    uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * ((next() >> 11) * 0x1.0p-53); }
-};
+using Rng = hilorl::sdk::Rng;
 
 const Library& expert() {
   static Library lib(HLR_FETCH_EXPERT_PLUGIN);

@@ -1,5 +1,6 @@
 // planner.dlm: gradients (finite differences, double), the boolean circuit, faithfulness of the
 // extracted formula, supervised learning of a known rule, save / load, determinism, schedule.
+#include "hilorl/cpp/rng.hpp"
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -19,17 +20,7 @@ using hilorl::dlm::Model;
 using hilorl::dlm::Noise;
 using hilorl::dlm::Shape;
 
-struct Rng {
-  uint64_t s;
-  uint64_t next() {
-    uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  double normal() { return std::sqrt(-2 * std::log(uniform() + 1e-300)) * std::cos(6.283185307179586 * uniform()); }
-};
+using Rng = hilorl::sdk::Rng;
 
 // ------------------------------------------------------------------ model-level checks
 

@@ -1,4 +1,5 @@
 // The Fetch pick-and-place task over the Physics interface. See task.hpp and README.md.
+#include "hilorl/cpp/rng.hpp"
 #include "hilorl_fetch/task.hpp"
 
 #include <algorithm>
@@ -46,17 +47,7 @@ constexpr double kLiftMargin = 0.02;   // the lift skill is done this far above 
 constexpr uint32_t kBlobMagic = 0x48435446u;  // "FTCH"
 constexpr uint32_t kBlobVersion = 1;
 
-// splitmix64: a tiny, portable, seeded generator; uniforms from its top 53 bits.
-struct Rng {
-  uint64_t s;
-  uint64_t next() {
-    uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * ((next() >> 11) * 0x1.0p-53); }
-};
+using Rng = hilorl::sdk::Rng;
 
 double clampd(double v, double lo, double hi) { return std::min(hi, std::max(lo, v)); }
 bool finite3(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }

@@ -1,13 +1,14 @@
-// A small seeded generator with portable output (std distributions differ across libraries).
+// hilorl ABI helper: a small seeded generator (splitmix64) with portable output, for plugins and
+// the core alike (std distributions differ across standard libraries). Header-only.
 #pragma once
 #include <cmath>
 #include <cstdint>
 
-namespace hilorl {
+namespace hilorl::sdk {
 
 class Rng {
  public:
-  explicit Rng(uint64_t seed = 0) : s_(seed) {}
+  Rng(uint64_t seed = 0) : s_(seed) {}  // NOLINT: implicit, so Rng{seed} and Rng r = seed both work
   uint64_t next() {  // splitmix64
     uint64_t z = (s_ += 0x9e3779b97f4a7c15ull);
     z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
@@ -32,4 +33,4 @@ class Rng {
   uint64_t s_;
 };
 
-}  // namespace hilorl
+}  // namespace hilorl::sdk
