@@ -74,5 +74,5 @@ set_tests_properties(conformance_shipped_plugins PROPERTIES LABELS conformance T
 
 # The installed kit, run over the third-party example plugin built against the installed package.
 add_test(NAME conformance_installed_kit_and_example COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_installed_kit.sh
-  "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}/examples/expert_predicates" "${CMAKE_CURRENT_BINARY_DIR}/installed")
+  "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}/examples/custom_predicates" "${CMAKE_CURRENT_BINARY_DIR}/installed")
 set_tests_properties(conformance_installed_kit_and_example PROPERTIES LABELS "conformance;install" RUN_SERIAL TRUE TIMEOUT 300)

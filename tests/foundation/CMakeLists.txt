@@ -44,10 +44,13 @@ add_test(NAME c_train_pipeline COMMAND c_train ${CMAKE_CURRENT_BINARY_DIR}/c-tra
 set_tests_properties(c_train_pipeline PROPERTIES PASS_REGULAR_EXPRESSION "automaton: \\{.*\"states\".*progress callbacks: [1-9]")
 find_program(PYTHON3 python3)
 if(PYTHON3)
-  add_test(NAME python_host_steps_env COMMAND ${PYTHON3} ${CMAKE_SOURCE_DIR}/examples/python_host/host.py $<TARGET_FILE:hilorl_shared>)
+  add_test(NAME python_host_steps_env COMMAND ${PYTHON3} ${CMAKE_SOURCE_DIR}/examples/embed_python/host.py $<TARGET_FILE:hilorl_shared>)
   set_tests_properties(python_host_steps_env PROPERTIES PASS_REGULAR_EXPRESSION "episode: 60 steps")
+  add_test(NAME python_train_pipeline COMMAND ${PYTHON3} ${CMAKE_SOURCE_DIR}/examples/embed_python/train.py
+    $<TARGET_FILE:hilorl_shared> ${CMAKE_CURRENT_BINARY_DIR}/py-train-run)
+  set_tests_properties(python_train_pipeline PROPERTIES PASS_REGULAR_EXPRESSION "automaton: [0-9]+ states.*progress callbacks: [1-9]")
 endif()
 # Install into a fresh prefix, build the third-party plugin against it, load it with the installed hilorl.
 add_test(NAME install_and_third_party_plugin COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh
-  "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}/examples/expert_predicates" "${CMAKE_CURRENT_BINARY_DIR}/install-check")
+  "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}/examples/custom_predicates" "${CMAKE_CURRENT_BINARY_DIR}/install-check")
 set_tests_properties(install_and_third_party_plugin PROPERTIES LABELS "install" RUN_SERIAL TRUE)
