@@ -2,8 +2,12 @@
 #pragma once
 #include <dlfcn.h>
 
+#include <gtest/gtest.h>
+
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "hilorl/plugin.h"
 
@@ -38,5 +42,44 @@ inline void* create(const hlr_component& c, const std::string& config, std::stri
   if (error) *error = buf;
   return st == HLR_OK ? self : nullptr;
 }
+
+// A planner instance through the ABI, with the two-call idioms done once.
+struct PlannerHandle {
+  const hlr_planner_api* api;
+  std::string error;  // before self: create() writes it
+  void* self = nullptr;
+  PlannerHandle(const hlr_component& c, const std::string& cfg)
+      : api(static_cast<const hlr_planner_api*>(c.api)), self(create(c, cfg, &error)) {}
+  ~PlannerHandle() {
+    if (self) api->destroy(self);
+  }
+  PlannerHandle(const PlannerHandle&) = delete;
+  PlannerHandle& operator=(const PlannerHandle&) = delete;
+  std::string last() const { return api->last_error(self); }
+  hlr_planner_params params() const {
+    hlr_planner_params p{};
+    p.struct_size = sizeof(p);
+    EXPECT_EQ(api->params(self, &p), HLR_OK);
+    return p;
+  }
+  std::vector<uint8_t> save() const {
+    uint64_t size = 0;
+    EXPECT_EQ(api->save(self, nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
+    std::vector<uint8_t> b(size);
+    EXPECT_EQ(api->save(self, b.data(), b.size(), &size), HLR_OK);
+    return b;
+  }
+  // explain: indices and formula through the two-call idiom.
+  std::pair<std::vector<uint32_t>, std::string> explain(uint32_t option) const {
+    uint32_t count = 0;
+    uint64_t fsize = 0;
+    api->explain(self, option, nullptr, 0, &count, nullptr, 0, &fsize);
+    std::vector<uint32_t> idx(count);
+    std::string f(fsize, '\0');
+    EXPECT_EQ(api->explain(self, option, idx.data(), count, &count, f.data(), fsize, &fsize), HLR_OK) << last();
+    f.resize(fsize - 1);
+    return {idx, f};
+  }
+};
 
 }  // namespace hilorl_test

@@ -234,38 +234,8 @@ const hilorl_test::Plugin& plugin() {
 const hlr_component& comp() { return plugin().component("planner.dlm"); }
 const hlr_planner_api* api() { return static_cast<const hlr_planner_api*>(comp().api); }
 
-struct Planner {
-  void* self = nullptr;
-  std::string error;
-  explicit Planner(const std::string& cfg) { self = hilorl_test::create(comp(), cfg, &error); }
-  ~Planner() {
-    if (self) api()->destroy(self);
-  }
-  std::string last() const { return api()->last_error(self); }
-  hlr_planner_params params() const {
-    hlr_planner_params p{};
-    p.struct_size = sizeof(p);
-    EXPECT_EQ(api()->params(self, &p), HLR_OK);
-    return p;
-  }
-  std::vector<uint8_t> save() const {
-    uint64_t size = 0;
-    EXPECT_EQ(api()->save(self, nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
-    std::vector<uint8_t> b(size);
-    EXPECT_EQ(api()->save(self, b.data(), b.size(), &size), HLR_OK);
-    return b;
-  }
-  // explain: indices and formula through the two-call idiom.
-  std::pair<std::vector<uint32_t>, std::string> explain(uint32_t option) const {
-    uint32_t count = 0;
-    uint64_t fsize = 0;
-    api()->explain(self, option, nullptr, 0, &count, nullptr, 0, &fsize);
-    std::vector<uint32_t> idx(count);
-    std::string f(fsize, '\0');
-    EXPECT_EQ(api()->explain(self, option, idx.data(), count, &count, f.data(), fsize, &fsize), HLR_OK) << last();
-    f.resize(fsize - 1);
-    return {idx, f};
-  }
+struct Planner : hilorl_test::PlannerHandle {
+  explicit Planner(const std::string& cfg) : PlannerHandle(comp(), cfg) {}
 };
 
 std::vector<double> crisp(Rng& r, size_t n) {

@@ -17,27 +17,8 @@ const hilorl_test::Plugin& plugin() {
 const hlr_component& comp() { return plugin().component("planner.mlp"); }
 const hlr_planner_api* api() { return static_cast<const hlr_planner_api*>(comp().api); }
 
-struct Planner {
-  void* self = nullptr;
-  std::string error;
-  explicit Planner(const std::string& cfg) { self = hilorl_test::create(comp(), cfg, &error); }
-  ~Planner() {
-    if (self) api()->destroy(self);
-  }
-  std::string last() const { return api()->last_error(self); }
-  hlr_planner_params params() const {
-    hlr_planner_params p{};
-    p.struct_size = sizeof(p);
-    EXPECT_EQ(api()->params(self, &p), HLR_OK);
-    return p;
-  }
-  std::vector<uint8_t> save() const {
-    uint64_t size = 0;
-    api()->save(self, nullptr, 0, &size);
-    std::vector<uint8_t> b(size);
-    EXPECT_EQ(api()->save(self, b.data(), b.size(), &size), HLR_OK);
-    return b;
-  }
+struct Planner : hilorl_test::PlannerHandle {
+  explicit Planner(const std::string& cfg) : PlannerHandle(comp(), cfg) {}
 };
 
 uint64_t mix(uint64_t& s) {
