@@ -435,8 +435,6 @@ void Model::forward_hard(uint32_t batch, const double* x, double* logits) {
   const uint32_t K = shape_.width, D = shape_.depth, n = shape_.options;
   if (!theta_unchanged(hard_theta_))
     for (uint32_t l = 0; l < D; ++l) hard_choices(l, choice_.data() + atom_off_[l]);
-  const double* W = params_.data() + head_off_;
-  const double* bias = W + static_cast<size_t>(n) * head_in_;
   double* cur = gin_.data();  // scratch, sized max(P, H) + 1
   double* nxt = g_.data();
   for (uint32_t b = 0; b < batch; ++b) {
@@ -453,12 +451,19 @@ void Model::forward_hard(uint32_t batch, const double* x, double* logits) {
       if (l + 1 < D) nxt[cin_[l + 1]] = 1.0;
       std::swap(cur, nxt);
     }
-    for (uint32_t o = 0; o < n; ++o) {
-      double z = bias[o];
-      const double* w = W + static_cast<size_t>(o) * head_in_;
-      for (uint32_t i = 0; i < head_in_; ++i) z += w[i] * cur[i];
-      logits[static_cast<size_t>(b) * n + o] = z;
-    }
+    head(cur, logits + static_cast<size_t>(b) * n);
+  }
+}
+
+void Model::head(const double* last, double* out) const {
+  const uint32_t n = shape_.options;
+  const double* W = params_.data() + head_off_;
+  const double* bias = W + static_cast<size_t>(n) * head_in_;
+  for (uint32_t o = 0; o < n; ++o) {
+    double z = bias[o];
+    const double* w = W + static_cast<size_t>(o) * head_in_;
+    for (uint32_t i = 0; i < head_in_; ++i) z += w[i] * last[i];
+    out[o] = z;
   }
 }
 
@@ -480,8 +485,6 @@ void Model::forward_soft(uint32_t batch, const double* x, double temperature, do
       for (uint32_t p = 0; p < P; ++p) w[p] *= inv;
     }
   }
-  const double* W = params_.data() + head_off_;
-  const double* bias = W + static_cast<size_t>(n) * head_in_;
   double* cur = gin_.data();
   double* nxt = g_.data();
   for (uint32_t b = 0; b < batch; ++b) {
@@ -508,12 +511,7 @@ void Model::forward_soft(uint32_t batch, const double* x, double temperature, do
       if (l + 1 < D) nxt[cin_[l + 1]] = 1.0;
       std::swap(cur, nxt);
     }
-    for (uint32_t o = 0; o < n; ++o) {
-      double z = bias[o];
-      const double* w = W + static_cast<size_t>(o) * head_in_;
-      for (uint32_t i = 0; i < head_in_; ++i) z += w[i] * cur[i];
-      logits[static_cast<size_t>(b) * n + o] = z;
-    }
+    head(cur, logits + static_cast<size_t>(b) * n);
   }
 }
 

@@ -75,6 +75,8 @@ class Model {
   void hard_choices(uint32_t l, uint32_t* out) const;
 
  private:
+  // The linear head over the last layer's outputs (head_in_ values) into options logits.
+  void head(const double* last, double* out) const;
   void reserve(uint32_t batch);
   void noise_factors(uint32_t layer, uint32_t sample, float* f) const;
   // The head inputs of the hard circuit for one input vector x (C + 1 entries).

@@ -72,7 +72,4 @@ add_test(NAME conformance_shipped_plugins COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}
   "${HILORL_PLUGIN_OUTPUT_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/shipped")
 set_tests_properties(conformance_shipped_plugins PROPERTIES LABELS conformance TIMEOUT 600)
 
-# The installed kit, run over the third-party example plugin built against the installed package.
-add_test(NAME conformance_installed_kit_and_example COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_installed_kit.sh
-  "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}/examples/custom_predicates" "${CMAKE_CURRENT_BINARY_DIR}/installed")
-set_tests_properties(conformance_installed_kit_and_example PROPERTIES LABELS "conformance;install" RUN_SERIAL TRUE TIMEOUT 300)
+# The installed kit over the third-party example plugin: tests/foundation's install_and_third_party_plugin.

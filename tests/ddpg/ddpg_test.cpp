@@ -9,13 +9,7 @@
 #include "ddpg.hpp"
 #include "harness.hpp"
 
-static std::atomic<long> g_mallocs{0};
-static std::atomic<bool> g_counting{false};
-extern "C" void* __libc_malloc(size_t);
-extern "C" void* malloc(size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
+#include "../common/alloc_counter.hpp"
 
 namespace {
 

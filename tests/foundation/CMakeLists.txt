@@ -53,4 +53,4 @@ endif()
 # Install into a fresh prefix, build the third-party plugin against it, load it with the installed hilorl.
 add_test(NAME install_and_third_party_plugin COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh
   "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}/examples/custom_predicates" "${CMAKE_CURRENT_BINARY_DIR}/install-check")
-set_tests_properties(install_and_third_party_plugin PROPERTIES LABELS "install" RUN_SERIAL TRUE)
+set_tests_properties(install_and_third_party_plugin PROPERTIES LABELS "install;conformance" RUN_SERIAL TRUE TIMEOUT 300)

@@ -1,6 +1,7 @@
 #!/bin/sh
 # Install into a fresh prefix; the installed hilorl finds its plugins with no environment
-# variable; a third-party plugin builds with find_package(hilorl) and loads.
+# variable; a third-party plugin builds with find_package(hilorl), loads, and passes the installed
+# conformance kit (which finds the installed environments for context on its own).
 set -eu
 build="$1"; example="$2"; work="$3"
 rm -rf "$work"; mkdir -p "$work"
@@ -17,4 +18,7 @@ cmake -S "$example" -B "$work/example" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUI
 cmake --build "$work/example" >> "$work/example.log"
 "$prefix/bin/hilorl" --plugin "$work/example/nearer_predicates.so" plugins | tee plugins2.txt
 grep -q "predicates.nearer" plugins2.txt
+test -x "$prefix/bin/hilorl-conformance" || { echo "FAIL: hilorl-conformance is not installed"; exit 1; }
+"$prefix/bin/hilorl-conformance" "$work/example/nearer_predicates.so" --seed 1 --junit "$work/example.xml"
+"$prefix/bin/hilorl-conformance" "$(ls "$prefix"/lib*/hilorl/plugins/hilorl_testenvs.so "$prefix"/lib/*/hilorl/plugins/hilorl_testenvs.so 2>/dev/null | head -n 1)" --seed 1
 echo "install check passed"

@@ -9,14 +9,7 @@
 
 #include "hilorl/nn/nn.hpp"
 
-// Count heap allocations (operator new and malloc both end in malloc on glibc).
-static std::atomic<long> g_mallocs{0};
-static std::atomic<bool> g_counting{false};
-extern "C" void* __libc_malloc(size_t);
-extern "C" void* malloc(size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
+#include "../common/alloc_counter.hpp"
 
 using namespace hilorl;
 using nn::Activation;
