@@ -93,6 +93,32 @@ TEST(NnGradients, BatchOneUsesTheVectorPathAndAgrees) {
   }
 }
 
+// The batch-1 kernel skips zero inputs and works in register blocks, whole vectors and a tail;
+// widths here hit all three (for double and float); zeros come from x and from the ReLUs.
+template <class S>
+void batch_one_matches_batched(std::vector<int> sizes, double tol) {
+  nn::Rng rng(11);
+  nn::Mlp<S> net(sizes, Activation::relu, Activation::identity);
+  net.init(rng);
+  const int in = sizes.front(), out = sizes.back(), batch = 6;
+  std::vector<S> x(static_cast<size_t>(in) * batch);
+  for (auto& v : x) v = static_cast<S>(rng.uniform(-1, 1));
+  for (int i = 0; i < in; i += 3) x[i] = 0;  // zero inputs in the first layer too
+  const S* yb = net.forward(x.data(), batch);
+  std::vector<S> all(yb, yb + static_cast<size_t>(out) * batch);
+  for (int j = 0; j < batch; ++j) {
+    const S* y = net.forward(x.data() + static_cast<size_t>(in) * j, 1);
+    for (int i = 0; i < out; ++i) EXPECT_NEAR(y[i], all[static_cast<size_t>(out) * j + i], tol * (1 + std::abs(all[out * j + i])));
+  }
+}
+
+TEST(NnMlp, BatchOneKernelMatchesBatchedForward) {
+  batch_one_matches_batched<double>({5, 70, 37, 3}, 1e-12);
+  batch_one_matches_batched<double>({9, 8, 16, 40}, 1e-12);
+  batch_one_matches_batched<float>({25, 256, 256, 4}, 1e-5);
+  batch_one_matches_batched<float>({3, 17, 1}, 1e-5);
+}
+
 TEST(NnGradients, MseLossValueAndGradient) {
   std::vector<double> y = {1.0, -2.0, 0.5, 3.0}, t = {0.0, -1.0, 0.5, 1.0}, dy(4);
   double l = nn::mse_loss(y.data(), t.data(), 4, dy.data());

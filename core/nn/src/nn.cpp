@@ -128,6 +128,8 @@ Mlp<S>& Mlp<S>::operator=(const Mlp& o) {
     std::swap(act_, tmp.act_);
     std::swap(delta_a_, tmp.delta_a_);
     std::swap(delta_b_, tmp.delta_b_);
+    std::swap(nz_index_, tmp.nz_index_);
+    std::swap(nz_value_, tmp.nz_value_);
     capacity_ = tmp.capacity_, batch_ = 0;
   }
   return *this;
@@ -157,6 +159,8 @@ void Mlp<S>::reserve(int batch) {
   int widest = *std::max_element(sizes_.begin(), sizes_.end());
   delta_a_.resize(widest, batch);
   delta_b_.resize(widest, batch);
+  nz_index_.resize(widest);
+  nz_value_.resize(widest);
   capacity_ = batch;
 }
 
@@ -178,6 +182,54 @@ void Mlp<S>::zero_grad() {
   std::fill(grads_.begin(), grads_.end(), S(0));
 }
 
+namespace {
+
+// y = W x + b for one input vector, W column-major (rows x cols). Acting at batch 1 is bound by
+// reading W, so the columns whose input is 0 (about half of them after a ReLU) are skipped, and
+// each block of 4 vectors of output rows stays in registers while the columns stream past.
+template <class S>
+void sparse_gemv(const S* w, const S* b, int cols, int rows, const S* x, int* nz_index, S* nz_value, S* y) {
+  int nz = 0;
+  for (int j = 0; j < cols; ++j)
+    if (x[j] != S(0)) nz_index[nz] = j, nz_value[nz] = x[j], ++nz;
+  typedef S V __attribute__((vector_size(64)));  // 64 bytes: one AVX-512 register, or 2-4 narrower ones
+  constexpr int kLanes = static_cast<int>(sizeof(V) / sizeof(S)), kBlock = 4 * kLanes;
+  auto load = [](const S* p) { V v; std::memcpy(&v, p, sizeof v); return v; };
+  auto store = [](S* p, V v) { std::memcpy(p, &v, sizeof v); };
+  int r0 = 0;
+  for (; r0 + kBlock <= rows; r0 += kBlock) {
+    // Four independent accumulators (named, so that they stay in registers).
+    V a0 = load(b + r0), a1 = load(b + r0 + kLanes), a2 = load(b + r0 + 2 * kLanes), a3 = load(b + r0 + 3 * kLanes);
+    for (int k = 0; k < nz; ++k) {
+      const S* c = w + static_cast<size_t>(nz_index[k]) * rows + r0;
+      const S v = nz_value[k];
+      a0 += v * load(c), a1 += v * load(c + kLanes), a2 += v * load(c + 2 * kLanes), a3 += v * load(c + 3 * kLanes);
+    }
+    store(y + r0, a0), store(y + r0 + kLanes, a1), store(y + r0 + 2 * kLanes, a2), store(y + r0 + 3 * kLanes, a3);
+  }
+  for (; r0 + kLanes <= rows; r0 += kLanes) {
+    V a = load(b + r0);
+    for (int k = 0; k < nz; ++k) a += nz_value[k] * load(w + static_cast<size_t>(nz_index[k]) * rows + r0);
+    store(y + r0, a);
+  }
+  // The rows left over (narrow output layers), in local sums: two chains over the columns, so
+  // that neither waits on the other's adds nor on stores to y.
+  const int n = rows - r0;
+  if (n == 0) return;
+  S s0[kLanes] = {}, s1[kLanes] = {};
+  int k = 0;
+  for (; k + 1 < nz; k += 2) {
+    const S *c0 = w + static_cast<size_t>(nz_index[k]) * rows + r0, *c1 = w + static_cast<size_t>(nz_index[k + 1]) * rows + r0;
+    const S v0 = nz_value[k], v1 = nz_value[k + 1];
+    for (int r = 0; r < n; ++r) s0[r] += v0 * c0[r], s1[r] += v1 * c1[r];
+  }
+  if (k < nz)
+    for (int r = 0; r < n; ++r) s0[r] += nz_value[k] * w[static_cast<size_t>(nz_index[k]) * rows + r0 + r];
+  for (int r = 0; r < n; ++r) y[r0 + r] = b[r0 + r] + (s0[r] + s1[r]);
+}
+
+}  // namespace
+
 template <class S>
 const S* Mlp<S>::forward(const S* x, int batch) {
   if (batch <= 0) throw Error(HLR_ERR_INVALID_ARGUMENT, "Mlp::forward: batch must be > 0");
@@ -186,11 +238,10 @@ const S* Mlp<S>::forward(const S* x, int batch) {
   std::memcpy(act_[0].data(), x, sizeof(S) * static_cast<size_t>(inputs()) * batch);
   for (int l = 0; l < layers(); ++l) {
     const Activation a = l == layers() - 1 ? output_ : hidden_;
-    if (batch == 1) {  // matrix-vector: avoids the GEMM packing overhead at batch 1
+    if (batch == 1) {
+      sparse_gemv(params_.data() + w_off_[l], params_.data() + b_off_[l], sizes_[l], sizes_[l + 1], act_[l].data(),
+                  nz_index_.data(), nz_value_.data(), act_[l + 1].data());
       MapV y(act_[l + 1].data(), sizes_[l + 1]);
-      Eigen::Map<const Eigen::Matrix<S, Eigen::Dynamic, 1>> in(act_[l].data(), sizes_[l]);
-      y.noalias() = weight(l) * in;
-      y += bias(l);
       apply_activation(a, y);
     } else {
       MapM y(act_[l + 1].data(), sizes_[l + 1], batch);

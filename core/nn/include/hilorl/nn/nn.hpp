@@ -125,6 +125,8 @@ class Mlp {
   int capacity_ = 0, batch_ = 0;
   std::vector<Mat> act_;     // act_[0] = input copy, act_[l+1] = output of layer l
   Mat delta_a_, delta_b_;    // ping-pong buffers for dloss/dz
+  std::vector<int> nz_index_;  // batch-1 forward: the input's non-zero entries
+  std::vector<S> nz_value_;
 };
 
 // ---------------------------------------------------------------- losses
