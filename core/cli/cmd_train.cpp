@@ -117,16 +117,22 @@ void add_train(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand("train", "Train: pre-train the options, the planner (HiLoRL*), then jointly (HiLoRL)");
   auto setup = std::make_shared<TrainSetup>(cmd);
   auto no_joint = std::make_shared<bool>(false), flat = std::make_shared<bool>(false), json = std::make_shared<bool>(false);
-  auto pool = std::make_shared<std::string>();
+  auto pool = std::make_shared<std::string>(), from = std::make_shared<std::string>();
   cmd->add_flag("--no-joint", *no_joint, "Stop after planner training (the paper's HiLoRL*)");
   cmd->add_flag("--flat", *flat, "Train the flat baseline: one policy on the environment reward, no planner");
   cmd->add_option("--pool", *pool, "Load pre-trained options from DIR/pretrained (skip stage 1)");
+  cmd->add_option("--from", *from,
+                  "Fine-tune: start joint training from run DIR's trained planner and options under this config "
+                  "(e.g. a changed env; joint.train_planner=false freezes the planner); writes eval_before.json too")
+      ->excludes("--pool");
   cmd->add_flag("--json", *json, "Print the evaluation as JSON");
-  cmd->callback([&ctx, setup, no_joint, flat, pool, json] {
+  cmd->callback([&ctx, setup, no_joint, flat, pool, from, json] {
     TrainOptions o = setup->options();
     o.no_joint = *no_joint;
     o.flat = *flat;
     if (!pool->empty()) o.pool_dir = *pool + "/pretrained";
+    o.from_run = *from;
+    if (!o.from_run.empty() && o.no_joint) throw Error("--from fine-tunes in the joint stage; it cannot be combined with --no-joint");
     EvalReport r = run_training(ctx, o);
     if (*json) std::printf("%s\n", r.to_json().dump(2).c_str());
     else print_eval(r, "evaluation");

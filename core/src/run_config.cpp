@@ -24,7 +24,7 @@ const json& run_defaults() {
       "updates_per_step": 1
     },
     "planner_training": {"epochs": 30, "episodes": 16},
-    "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true, "option_reward": "skill+env"},
+    "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true, "option_reward": "skill+env", "train_planner": true},
     "flat": {"steps": 20000, "eval_every": 5000, "updates_per_step": 1},
     "ppo": {
       "lr": 0.005,
@@ -54,7 +54,7 @@ json env_preset(const std::string& env_id) {
       "env": {"id": "env.waypoints"},
       "volley": 4,
       "pretrain": {"steps": 6000, "episode_steps": 40, "eval_every": 1000, "success": 0.9},
-      "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "warmup_steps": 500}},
+      "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "warmup_steps": 500, "gamma": 0.95}},
       "planner": {"config": {"depth": 2, "temperature_decay": 0.96, "temperature_min": 0.05}},
       "planner_training": {"epochs": 40, "episodes": 16},
       "joint": {"epochs": 5, "episodes": 8}

@@ -81,6 +81,20 @@ struct Trainer::State {
   std::vector<std::string> rows;   // the metrics CSV, without its header
 };
 
+Trainer::State Trainer::read_state(sdk::Reader& r) {
+  State s;
+  s.stage = r.get_string();
+  s.epoch = r.get<uint32_t>();
+  s.skill = r.get<uint32_t>();
+  s.skill_steps = r.get<uint64_t>();
+  s.env_steps = r.get<uint64_t>();
+  s.episodes = r.get<uint64_t>();
+  s.rng = r.get<uint64_t>();
+  uint64_t rows = r.get<uint64_t>();
+  for (uint64_t i = 0; i < rows; ++i) s.rows.push_back(r.get_string());
+  return s;
+}
+
 Trainer::Trainer(const Registry& registry, TrainOptions options)
     : registry_(registry), opt_(std::move(options)), s_(std::make_unique<State>()) {
   const auto& cfg = opt_.config;
@@ -104,7 +118,11 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
     load_checkpoint(ckpt);
   } else {
     write_file_atomic(opt_.out_dir + "/config.json", cfg.dump(2) + "\n");
-    if (!opt_.pool_dir.empty() && !opt_.flat) {
+    if (!opt_.from_run.empty()) {
+      if (opt_.flat) throw Error("--from: fine-tuning needs a hierarchical run, not --flat");
+      load_from_run(opt_.from_run);
+      s_->stage = "finetune";
+    } else if (!opt_.pool_dir.empty() && !opt_.flat) {
       load_pool(opt_.pool_dir);
       s_->stage = "planner";
     }
@@ -288,6 +306,9 @@ void Trainer::train_planner(bool joint) {
       throw Error("config key 'joint.option_reward' must be \"env\" (Eq. 4 as written) or \"skill+env\", got \"" + reward + "\"");
     vp.skill_reward = reward == "skill+env";
   }
+  // Frozen (joint.train_planner false): only the options learn, as when fine-tuning them to a
+  // changed environment under a trained planner (the paper's section 4.5).
+  const bool update_planner = !joint || sc["train_planner"].get<bool>();
   const double threshold = cfg["ppo"]["success_threshold"];
   const std::string stage = joint ? "joint" : "planner";
   const int sm = h_->success_metric();
@@ -297,9 +318,12 @@ void Trainer::train_planner(bool joint) {
     std::vector<Episode> eps =
         run_volley_episodes(*h_, base, episodes, joint ? VolleyMode::joint : VolleyMode::collect, vp);
     check_interrupt();
-    Rng rng(s_->rng);
-    PpoStats st = ppo_update(*h_, eps, ppo, rng);
-    s_->rng = rng.state();
+    PpoStats st;
+    if (update_planner) {
+      Rng rng(s_->rng);
+      st = ppo_update(*h_, eps, ppo, rng);
+      s_->rng = rng.state();
+    }
     std::map<std::string, double> m;
     std::vector<uint32_t> option_steps(h_->option_count(), 0);
     double ret = 0, len = 0, succ = 0;
@@ -333,8 +357,10 @@ void Trainer::train_planner(bool joint) {
     m["value_loss"] = st.value_loss;
     m["entropy"] = st.entropy;
     m["approx_kl"] = st.approx_kl;
-    hlr_planner_schedule sched = h_->master().planner->schedule(HLR_SCHEDULE_EPOCH, succ / n >= threshold);
-    m["temperature"] = sched.temperature;
+    if (update_planner) {
+      hlr_planner_schedule sched = h_->master().planner->schedule(HLR_SCHEDULE_EPOCH, succ / n >= threshold);
+      m["temperature"] = sched.temperature;
+    }
     h_->sync_replicas(joint);
     add_row(stage, s_->epoch + 1, m);
     report(stage, s_->epoch + 1, epochs, m);
@@ -461,6 +487,13 @@ EvalReport Trainer::run() {
     }
     if (opt_.pretrain_only) return EvalReport{};
     if (s_->stage == "pretrained") s_->stage = "planner";
+    if (s_->stage == "finetune") {
+      // The transferred components, before any fine-tuning (Table 5's "before").
+      EvalReport before = evaluate(opt_.config["eval"]["episodes"]);
+      write_file_atomic(opt_.out_dir + "/eval_before.json", before.to_json().dump(2) + "\n");
+      s_->stage = "joint";
+      save_checkpoint();
+    }
     if (s_->stage == "planner") {
       train_planner(false);
       s_->stage = opt_.no_joint ? "done" : "joint";
@@ -527,32 +560,45 @@ void Trainer::load_checkpoint(const std::string& path) {
     b.erase("workers");
     if (a != b)
       throw Error(path + ": the checkpoint was written with a different config (see " + opt_.out_dir + "/config.json)");
-    State s;
-    s.stage = r.get_string();
-    s.epoch = r.get<uint32_t>();
-    s.skill = r.get<uint32_t>();
-    s.skill_steps = r.get<uint64_t>();
-    s.env_steps = r.get<uint64_t>();
-    s.episodes = r.get<uint64_t>();
-    s.rng = r.get<uint64_t>();
-    uint64_t rows = r.get<uint64_t>();
-    for (uint64_t i = 0; i < rows; ++i) s.rows.push_back(r.get_string());
-    bool flat = r.get<uint8_t>() != 0;
-    if (flat != static_cast<bool>(flat_)) throw Error(path + ": checkpoint is " + (flat ? "" : "not ") + "a flat-baseline run");
-    if (flat) {
-      flat_->load(r.get_vector<uint8_t>());
-    } else {
-      h_->critic.load(r, "critic");
-      h_->critic_opt.load(r, "critic optimiser");
-      h_->planner_opt.load(r, "planner optimiser");
-      h_->master().planner->load(r.get_vector<uint8_t>());
-    }
-    uint32_t n = r.get<uint32_t>();
-    if (n != h_->option_count()) throw Error(path + ": checkpoint has " + std::to_string(n) + " options, the environment has " +
-                                             std::to_string(h_->option_count()));
-    for (auto& o : h_->master().options) o->load(r.get_vector<uint8_t>());
-    r.expect_end();
+    State s = read_state(r);
+    load_components(r, path);
     *s_ = std::move(s);
+  } catch (const sdk::Error& e) {
+    throw Error(e.what());
+  }
+  h_->sync_replicas(true);
+}
+
+void Trainer::load_components(sdk::Reader& r, const std::string& path) {
+  bool flat = r.get<uint8_t>() != 0;
+  if (flat != static_cast<bool>(flat_)) throw Error(path + ": checkpoint is " + (flat ? "" : "not ") + "a flat-baseline run");
+  if (flat) {
+    flat_->load(r.get_vector<uint8_t>());
+  } else {
+    h_->critic.load(r, "critic");
+    h_->critic_opt.load(r, "critic optimiser");
+    h_->planner_opt.load(r, "planner optimiser");
+    h_->master().planner->load(r.get_vector<uint8_t>());
+  }
+  uint32_t n = r.get<uint32_t>();
+  if (n != h_->option_count())
+    throw Error(path + ": checkpoint has " + std::to_string(n) + " options, the environment has " + std::to_string(h_->option_count()));
+  for (auto& o : h_->master().options) o->load(r.get_vector<uint8_t>());
+  r.expect_end();
+}
+
+// Fine-tuning starts from another run's trained planner, critic and options under this run's
+// config (typically a changed environment); the components reject blobs that do not fit.
+void Trainer::load_from_run(const std::string& run_dir) {
+  const std::string path = run_dir + "/checkpoint.bin";
+  std::vector<uint8_t> payload = open_checkpoint(read_file(path), path);
+  try {
+    sdk::Reader r(payload.data(), payload.size(), path);
+    r.expect_magic(kStateMagic, kStateVersion);
+    r.get_string();  // its config: this run's replaces it
+    const State s = read_state(r);
+    if (s.stage != "done") throw Error(path + ": the run has not finished (stage '" + s.stage + "'); fine-tune from a trained run");
+    load_components(r, path);
   } catch (const sdk::Error& e) {
     throw Error(e.what());
   }

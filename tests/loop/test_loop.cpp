@@ -169,3 +169,28 @@ TEST(Loop, HiLoRLStarAndFlatBaselineRun) {
   fs::remove_all(a);
   fs::remove_all(b);
 }
+
+// Fine-tuning (the paper's section 4.5): start from a trained run under a changed environment,
+// with the planner frozen: only the options learn.
+TEST(Loop, FineTuneFromARunWithTheDecisionsFrozen) {
+  std::string a = tmpdir("ft_src"), b = tmpdir("ft_dst");
+  Trainer(registry(), small(a)).run();
+  TrainOptions o = small(b, {"joint.train_planner=false", "joint.epochs=2", "env.config.radius=0.12"});
+  o.from_run = a;
+  Trainer(registry(), o).run();
+  EXPECT_TRUE(fs::exists(b + "/eval_before.json"));
+  EXPECT_TRUE(fs::exists(b + "/eval.json"));
+  const std::string csv = slurp(b + "/metrics.csv");
+  EXPECT_EQ(csv.find("\nplanner,"), std::string::npos);
+  EXPECT_EQ(csv.find("\npretrain"), std::string::npos);
+  EXPECT_NE(csv.find("\njoint,2,"), std::string::npos);
+  auto src = Trainer::open_run(registry(), a, 1), dst = Trainer::open_run(registry(), b, 1);
+  EXPECT_EQ(src->hierarchy().master().planner->save(), dst->hierarchy().master().planner->save()) << "the planner was not frozen";
+  EXPECT_NE(src->hierarchy().master().options[0]->save(0), dst->hierarchy().master().options[0]->save(0)) << "the options did not learn";
+  // Not from an unfinished run, and not into a flat run.
+  TrainOptions bad = small(tmpdir("ft_bad"));
+  bad.from_run = tmpdir("ft_missing");
+  EXPECT_THROW(Trainer(registry(), bad), Error);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}

@@ -36,6 +36,7 @@ struct TrainOptions {
   bool resume = false;       // continue from out_dir/checkpoint.bin
   bool pretrain_only = false;
   std::string pool_dir;      // load pre-trained options from here instead of pre-training
+  std::string from_run;      // fine-tune: start joint training from this run's trained components
   std::function<void(const Progress&)> progress;
   const std::atomic<bool>* interrupt = nullptr;  // set -> stop at the next episode, keep the last checkpoint
 };
@@ -81,6 +82,9 @@ class Trainer {
   EvalReport evaluate_flat(uint32_t episodes);
   void save_checkpoint();
   void load_checkpoint(const std::string& path);
+  static State read_state(sdk::Reader& r);
+  void load_components(sdk::Reader& r, const std::string& path);
+  void load_from_run(const std::string& run_dir);
   void add_row(const std::string& stage, uint32_t epoch, const std::map<std::string, double>& values);
   void write_pool();
   void load_pool(const std::string& dir);
