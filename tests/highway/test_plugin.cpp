@@ -96,11 +96,17 @@ TEST(Plugin, DefaultPredicatesAreTable8) {
   ASSERT_NE(s.default_predicates_json, nullptr);
   const auto j = nlohmann::json::parse(s.default_predicates_json);
   const auto& p = j.at("predicates");
-  // 5 flags (ego, ahead, behind, left, right) + 16 interval groups + l0 - l1 + 2 road edges.
-  ASSERT_EQ(p.size(), 24u);
+  // 5 flags (ego, ahead, behind, left, right) + 16 interval groups + l0 - l1 + 2 road edges
+  // + 4 side-car signs.
+  ASSERT_EQ(p.size(), 28u);
   uint32_t count = 0;
   for (const auto& q : p) count += q.contains("flag") ? 1 : static_cast<uint32_t>(q.at("edges").size() - 1);
-  EXPECT_EQ(count, 90u);  // the paper's P_{0,0} .. P_{0,87} plus P_{0,88}, P_{0,89}
+  EXPECT_EQ(count, 94u);  // the paper's P_{0,0} .. P_{0,87} plus P_{0,88} .. P_{0,93}
+  EXPECT_EQ(p[24].at("name"), "left_ahead");
+  EXPECT_EQ(p[24].at("features"), nlohmann::json::parse("[16]"));
+  EXPECT_EQ(p[25].at("name"), "left_faster");
+  EXPECT_EQ(p[25].at("features"), nlohmann::json::parse("[18, 3]"));
+  EXPECT_EQ(p[27].at("name"), "right_faster");
   EXPECT_EQ(p[1].at("flag"), 5);
   EXPECT_EQ(p[5].at("name"), "dx_ahead");
   EXPECT_EQ(p[5].at("features"), nlohmann::json::parse("[1, 6]"));

@@ -151,7 +151,8 @@ void Sim::kinematics(double* out) const {
 
 std::string Sim::default_predicates_json() const {
   // The paper's Table 8 for predicates.interval, in the table's order so the generated indices
-  // are the paper's P_{0,0} .. P_{0,87}; two road-edge flags are appended (P_{0,88}, P_{0,89}).
+  // are the paper's P_{0,0} .. P_{0,87}; two road-edge flags (P_{0,88}, P_{0,89}) and the side
+  // cars' signs (P_{0,90} .. P_{0,93}) are appended.
   // Features are observation indices (see feature_names()).
   std::string s = "{\"predicates\": [\n";
   auto add = [&](const std::string& p) { s += "  " + p + ",\n"; };
@@ -173,7 +174,19 @@ std::string Sim::default_predicates_json() const {
   add(R"({"name": "lane_vs_target", "transform": "x-y", "features": [)" + num(obs::kL0) + ", " + num(obs::kL1) +
       R"(], "edges": ["-inf", -0.1, 0.1, "inf"]})");
   add(R"({"name": "left_lane_exists", "flag": )" + num(obs::kLeftLane) + "}");
-  s += R"(  {"name": "right_lane_exists", "flag": )" + num(obs::kRightLane) + "}";
+  add(R"({"name": "right_lane_exists", "flag": )" + num(obs::kRightLane) + "}");
+  if (cfg_.observation == ObsKind::Relational) {
+    // Signs the |dx| / |dvx| predicates drop for the side lanes (P90-P93): whether that car is
+    // ahead and whether it is faster. A merge is safe next to a car ahead that is faster, not
+    // next to one closing from behind; |.| alone cannot tell the two apart.
+    for (int r = 2; r < 4; ++r) {
+      const std::string row = kRel[r + 1];
+      add(R"({"name": ")" + row + R"(_ahead", "transform": "x", "features": [)" + num(rows[r] + 1) + R"(], "edges": [0, "inf"]})");
+      add(R"({"name": ")" + row + R"(_faster", "transform": "x-y", "features": [)" + num(rows[r] + 3) + ", 3" +
+          R"(], "edges": [0, "inf"]})");
+    }
+  }
+  s.erase(s.size() - 2);  // the last ",\n"
   s += "\n]}\n";
   return s;
 }
