@@ -89,10 +89,13 @@ json env_preset(const std::string& env_id) {
 namespace {
 
 // Merge `over` into `base`: unknown keys are errors (named, with the closest known key); a
-// component's "config" is merged deeply without checks (the component validates it); lists and
-// scalars are replaced.
+// component's "config" is merged deeply without checks (the component validates it) and is
+// reset when the component's id changes; lists and scalars are replaced.
 void merge(json& base, const json& over, const std::string& where, bool free_form = false) {
   if (!over.is_object()) throw Error(where + ": expected a JSON object, got " + std::string(over.type_name()));
+  // Another component in a slot: the config meant for the one it replaces does not apply.
+  if (!free_form && over.contains("id") && base.contains("id") && base.contains("config") && over["id"] != base["id"])
+    base["config"] = json::object();
   for (auto it = over.begin(); it != over.end(); ++it) {
     const std::string path = where + "." + it.key();
     if (!free_form && !base.contains(it.key())) {

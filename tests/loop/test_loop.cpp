@@ -136,6 +136,16 @@ TEST(Loop, TruncatedOrCorruptedCheckpointIsAnErrorThatSaysSo) {
   fs::remove_all(d);
 }
 
+TEST(Loop, ChangingAComponentDropsTheConfigOfTheOneItReplaces) {
+  // The highway preset configures planner.dlm; planner.mlp would reject its keys.
+  json c = resolve_run_config("env.highway", "", {"planner.id=planner.mlp"});
+  EXPECT_EQ(c["planner"]["config"], json::object());
+  c = resolve_run_config("env.highway", R"({"planner": {"id": "planner.mlp", "config": {"hidden": [8]}}})", {});
+  EXPECT_EQ(c["planner"]["config"], json::parse(R"({"hidden": [8]})"));
+  c = resolve_run_config("env.highway", "", {"planner.id=planner.dlm"});  // the same id keeps it
+  EXPECT_EQ(c["planner"]["config"]["depth"], 7);
+}
+
 TEST(Loop, ConfigErrorsNameTheKey) {
   try {
     resolve_run_config("env.waypoints", "", {"ppo.clipp=0.1"});
