@@ -1,0 +1,41 @@
+#!/bin/sh
+# Every experiment in docs/experiments, run the way docs/results.md runs it but with tiny budgets,
+# so that the configs and commands cannot rot. Usage: smoke.sh HILORL EXPERIMENTS_DIR WORK_DIR
+set -eu
+hilorl=$1 exp=$2 work=$3
+rm -rf "$work"
+mkdir -p "$work"
+tiny="--set pretrain.steps=100 --set pretrain.eval_every=100 --set pretrain.eval_episodes=1
+      --set planner_training.epochs=1 --set planner_training.episodes=2 --set joint.epochs=1
+      --set joint.episodes=1 --set eval.episodes=2 --set flat.steps=100 --set flat.eval_every=100"
+train() {  # name, then hilorl train arguments
+  name=$1
+  shift
+  # shellcheck disable=SC2086
+  "$hilorl" train "$@" $tiny --seed 0 --out "$work/$name" > "$work/$name.log" 2>&1 || {
+    cat "$work/$name.log"
+    echo "smoke: '$name' failed: hilorl train $*" >&2
+    exit 1
+  }
+  test -s "$work/$name/eval.json"
+}
+# Table 1: HiLoRL, HiLoRL*, the flat baseline
+train highway --config "$exp/highway.json"
+train highway_star --config "$exp/highway.json" --no-joint
+train highway_flat --config "$exp/highway.json" --flat
+# Table 2: the MLP planner
+train highway_mlp --config "$exp/highway_mlp.json"
+# Fig. 2: the overtake automaton
+train overtake --config "$exp/highway_overtake.json"
+"$hilorl" automaton --run "$work/overtake" --traces 5 --replay 2 > "$work/overtake_automaton.log" 2>&1
+test -s "$work/overtake/automaton/automaton.json"
+# Tables 3 and 4: three Fetch tasks, both engines, with and without the expert pack
+for task in pick_place pick_place_corner pick_lift_place; do
+  train "fetch_$task" --config "$exp/fetch_$task.json"
+  train "fetch_${task}_ode" --config "$exp/fetch_$task.json" --env env.fetch_ode
+  train "fetch_${task}_expert" --config "$exp/fetch_${task}_expert.json"
+done
+# Table 5: the smaller cube, options fine-tuned under the frozen planner
+train fetch_small_cube --from "$work/fetch_pick_place" --config "$exp/fetch_small_cube.json"
+test -s "$work/fetch_small_cube/eval_before.json"
+echo "smoke: every experiment ran"
