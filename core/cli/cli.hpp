@@ -29,7 +29,8 @@ std::string json_arg(const std::string& value, const std::string& what);
 // The options every training command shares.
 struct TrainSetup {
   explicit TrainSetup(CLI::App* cmd);
-  TrainOptions options() const;
+  // `from_run` non-empty: that run's config.json is the base instead of the defaults and preset.
+  TrainOptions options(const std::string& from_run = "") const;
   std::string config_file, env, out;
   std::vector<std::string> sets;
   int64_t seed = -1;

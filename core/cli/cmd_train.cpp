@@ -18,9 +18,9 @@ std::atomic<bool> g_interrupt{false};
 
 void on_sigint(int) { g_interrupt = true; }
 
-std::string read_text(const std::string& path) {
+std::string read_text(const std::string& path, const char* what) {
   std::ifstream f(path);
-  if (!f) throw Error("--config: cannot read " + path);
+  if (!f) throw Error(std::string(what) + ": cannot read " + path);
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();
@@ -72,12 +72,25 @@ TrainSetup::TrainSetup(CLI::App* cmd) {
   cmd->add_flag("--resume", resume, "Continue from the run directory's checkpoint");
 }
 
-TrainOptions TrainSetup::options() const {
+TrainOptions TrainSetup::options(const std::string& from_run) const {
   std::vector<std::string> s = sets;
   if (seed >= 0) s.push_back("seed=" + std::to_string(seed));
   if (workers > 0) s.push_back("workers=" + std::to_string(workers));
   TrainOptions o;
-  o.config = resolve_run_config(env, config_file.empty() ? "" : read_text(config_file), s);
+  const std::string file = config_file.empty() ? "" : read_text(config_file, "--config");
+  if (from_run.empty()) {
+    o.config = resolve_run_config(env, file, s);
+  } else {
+    if (!env.empty()) throw Error("--from: the environment is the source run's; drop --env (change its config with --set)");
+    nlohmann::json base;
+    try {
+      base = nlohmann::json::parse(read_text(from_run + "/config.json", "--from"));
+    } catch (const nlohmann::json::parse_error& e) {
+      throw Error(from_run + "/config.json: " + e.what());
+    }
+    o.config = resolve_run_config_over(base, file, s);
+    o.from_run = from_run;
+  }
   o.out_dir = out.empty() ? "runs/" + o.config["env"]["id"].get<std::string>() + "-s" + std::to_string(o.config["seed"].get<uint64_t>()) : out;
   o.resume = resume;
   o.progress = print_progress;
@@ -122,16 +135,16 @@ void add_train(CLI::App& app, Context& ctx) {
   cmd->add_flag("--flat", *flat, "Train the flat baseline: one policy on the environment reward, no planner");
   cmd->add_option("--pool", *pool, "Load pre-trained options from DIR/pretrained (skip stage 1)");
   cmd->add_option("--from", *from,
-                  "Fine-tune: start joint training from run DIR's trained planner and options under this config "
-                  "(e.g. a changed env; joint.train_planner=false freezes the planner); writes eval_before.json too")
+                  "Fine-tune: start joint training from run DIR's trained planner and options, under DIR's config "
+                  "changed by --config / --set (e.g. the env's; joint.train_planner=false freezes the planner); "
+                  "writes eval_before.json too")
       ->excludes("--pool");
   cmd->add_flag("--json", *json, "Print the evaluation as JSON");
   cmd->callback([&ctx, setup, no_joint, flat, pool, from, json] {
-    TrainOptions o = setup->options();
+    TrainOptions o = setup->options(*from);
     o.no_joint = *no_joint;
     o.flat = *flat;
     if (!pool->empty()) o.pool_dir = *pool + "/pretrained";
-    o.from_run = *from;
     if (!o.from_run.empty() && o.no_joint) throw Error("--from fine-tunes in the joint stage; it cannot be combined with --no-joint");
     EvalReport r = run_training(ctx, o);
     if (*json) std::printf("%s\n", r.to_json().dump(2).c_str());

@@ -136,18 +136,35 @@ json parse_set(const std::string& set) {
   return out;
 }
 
+json parse_file(const std::string& file_json) {
+  if (file_json.empty()) return json::object();
+  try {
+    return json::parse(file_json);
+  } catch (const json::parse_error& e) {
+    throw Error(std::string("run config is not valid JSON: ") + e.what());
+  }
+}
+
+void check(const json& cfg) {
+  if (cfg["volley"].get<int>() < 1) throw Error("config key 'volley' must be >= 1");
+  if (cfg["workers"].get<int>() < 1) throw Error("config key 'workers' must be >= 1");
+}
+
 }  // namespace
+
+json resolve_run_config_over(const json& base, const std::string& file_json, const std::vector<std::string>& sets) {
+  json cfg = base;
+  const json id = cfg["env"]["id"];
+  merge(cfg, parse_file(file_json), "config");
+  for (const auto& s : sets) merge(cfg, parse_set(s), "--set");
+  if (cfg["env"]["id"] != id) throw Error("a fine-tuning config cannot change the environment (env.id " + id.dump() + ")");
+  check(cfg);
+  return cfg;
+}
 
 json resolve_run_config(const std::string& env_id, const std::string& file_json, const std::vector<std::string>& sets) {
   json cfg = run_defaults();
-  json file = json::object();
-  if (!file_json.empty()) {
-    try {
-      file = json::parse(file_json);
-    } catch (const json::parse_error& e) {
-      throw Error(std::string("run config is not valid JSON: ") + e.what());
-    }
-  }
+  json file = parse_file(file_json);
   std::vector<json> set_objs;
   for (const auto& s : sets) set_objs.push_back(parse_set(s));
   // Which environment: --env, else the file's, else a set's, else the default.
@@ -160,8 +177,7 @@ json resolve_run_config(const std::string& env_id, const std::string& file_json,
   merge(cfg, file, "config");
   for (size_t i = 0; i < sets.size(); ++i) merge(cfg, set_objs[i], "--set");
   cfg["env"]["id"] = id;
-  if (cfg["volley"].get<int>() < 1) throw Error("config key 'volley' must be >= 1");
-  if (cfg["workers"].get<int>() < 1) throw Error("config key 'workers' must be >= 1");
+  check(cfg);
   return cfg;
 }
 
