@@ -55,7 +55,7 @@ json env_preset(const std::string& env_id) {
       "volley": 4,
       "pretrain": {"steps": 6000, "episode_steps": 40, "eval_every": 1000, "success": 0.9},
       "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "warmup_steps": 500, "gamma": 0.95}},
-      "planner": {"config": {"depth": 2, "temperature_decay": 0.96, "temperature_min": 0.05}},
+      "planner": {"config": {"depth": 2, "temperature_decay": 0.96, "temperature_min": 0.05, "restart_at_min": false}},
       "planner_training": {"epochs": 40, "episodes": 16},
       "joint": {"epochs": 5, "episodes": 8}
     })");
@@ -63,7 +63,7 @@ json env_preset(const std::string& env_id) {
     return json::parse(R"({
       "env": {"id": "env.highway", "config": {"steering_mode": "lateral_speed", "normalize_reward": false, "collision_reward": -10}},
       "volley": 5,
-      "planner": {"config": {"depth": 7, "temperature_decay": 0.96, "temperature_min": 0.05}},
+      "planner": {"config": {"depth": 7, "temperature_decay": 0.96, "temperature_min": 0.05, "restart_at_min": false}},
       "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "gamma": 0.99, "actor_lr": 0.0005, "critic_lr": 0.0005, "buffer_size": 50000}},
       "pretrain": {"steps": 60000, "episode_steps": 60, "eval_every": 3000, "success": 0.9},
       "planner_training": {"epochs": 40, "episodes": 16},

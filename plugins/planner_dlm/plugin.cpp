@@ -42,7 +42,7 @@ constexpr const char* kDefaults = R"({
   "depth": 3, "width": 32, "breadth": 3, "residual": false,
   "temperature": 1.0, "noise": 0.1, "dropout": 0.001,
   "temperature_decay": 0.995, "noise_decay": 0.98, "dropout_decay": 0.98,
-  "temperature_min": 0.45, "eval": "hard", "explain_max_channels": 12, "noise_cache_mb": 32
+  "temperature_min": 0.45, "restart_at_min": true, "eval": "hard", "explain_max_channels": 12, "noise_cache_mb": 32
 })";
 constexpr uint32_t kMagic = 0x4D4C4448;  // "HDLM"
 constexpr uint32_t kVersion = 1;
@@ -73,6 +73,7 @@ class DlmPlanner final : public hilorl::sdk::Planner {
     sigma_decay_ = cfg.get<double>("noise_decay");
     drop_decay_ = cfg.get<double>("dropout_decay");
     tau_min_ = cfg.get<double>("temperature_min");
+    restart_at_min_ = cfg.get<bool>("restart_at_min");
     require(tau0_ > 0 && std::isfinite(tau0_), HLR_ERR_INVALID_ARGUMENT, key("temperature") + " must be > 0");
     require(sigma0_ >= 0 && std::isfinite(sigma0_), HLR_ERR_INVALID_ARGUMENT, key("noise") + " must be >= 0");
     require(drop0_ >= 0 && drop0_ < 1, HLR_ERR_INVALID_ARGUMENT, key("dropout") + " must be in [0, 1)");
@@ -137,8 +138,12 @@ class DlmPlanner final : public hilorl::sdk::Planner {
       if (annealing_) {
         tau_ *= tau_decay_, sigma_ *= sigma_decay_, drop_ *= drop_decay_;
         if (tau_ <= tau_min_) {
-          host_.log(HLR_LOG_INFO, kId, "temperature reached temperature_min: schedule restarts");
-          restart();
+          if (restart_at_min_) {
+            host_.log(HLR_LOG_INFO, kId, "temperature reached temperature_min: schedule restarts");
+            restart();
+          } else {
+            tau_ = tau_min_;  // a fast schedule reached its floor: annealing finished, hold it
+          }
         }
       }
     } else {
@@ -239,6 +244,7 @@ class DlmPlanner final : public hilorl::sdk::Planner {
   double tau0_, sigma0_, drop0_, tau_decay_, sigma_decay_, drop_decay_, tau_min_;
   double tau_ = 1, sigma_ = 0, drop_ = 0, cache_bytes_ = 0;
   uint32_t restarts_ = 0, max_channels_ = 12;
+  bool restart_at_min_ = true;
 };
 
 const hlr_component kComponents[] = {hilorl::sdk::planner_component<DlmPlanner>(

@@ -471,6 +471,18 @@ TEST(DlmPlanner, ScheduleDecaysAfterSuccessAndRestarts) {
   EXPECT_EQ(api()->schedule(p.self, 9, 0, &s), HLR_ERR_INVALID_ARGUMENT);
 }
 
+TEST(DlmPlanner, ScheduleCanHoldItsFloorInsteadOfRestarting) {
+  Planner p(R"({"temperature": 1.0, "temperature_decay": 0.5, "temperature_min": 0.2, "restart_at_min": false})");
+  ASSERT_NE(p.self, nullptr) << p.error;
+  hlr_planner_schedule s{};
+  for (int e = 0; e < 6; ++e) ASSERT_EQ(api()->schedule(p.self, HLR_SCHEDULE_EPOCH, 1, &s), HLR_OK);
+  EXPECT_EQ(s.temperature, 0.2);  // 1 -> 0.5 -> 0.25 -> 0.2 (the floor), and it stays there
+  EXPECT_EQ(s.restarts, 0u);
+  api()->schedule(p.self, HLR_SCHEDULE_RESTART, 0, &s);  // an explicit restart still works
+  EXPECT_EQ(s.temperature, 1.0);
+  EXPECT_EQ(s.restarts, 1u);
+}
+
 TEST(DlmPlanner, ErrorsNameTheCulprit) {
   struct Case {
     const char* cfg;
