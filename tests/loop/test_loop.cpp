@@ -198,9 +198,9 @@ TEST(Loop, FineTuneFromARunWithTheDecisionsFrozen) {
   EXPECT_EQ(src->hierarchy().master().planner->save(), dst->hierarchy().master().planner->save()) << "the planner was not frozen";
   EXPECT_NE(src->hierarchy().master().options[0]->save(0), dst->hierarchy().master().options[0]->save(0)) << "the options did not learn";
   // Not from an unfinished run, and not into a flat run.
-  TrainOptions bad = small(tmpdir("ft_bad"));
+  const std::string c = tmpdir("ft_bad");
+  TrainOptions bad = small(c);
   bad.from_run = tmpdir("ft_missing");
   EXPECT_THROW(Trainer(registry(), bad), Error);
-  fs::remove_all(a);
-  fs::remove_all(b);
+  for (const auto& d : {a, b, c, bad.from_run}) fs::remove_all(d);
 }
