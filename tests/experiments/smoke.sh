@@ -25,8 +25,8 @@ train highway_star --config "$exp/highway.json" --no-joint
 train highway_flat --config "$exp/highway.json" --flat
 # Table 2: the MLP planner
 train highway_mlp --config "$exp/highway_mlp.json"
-# Fig. 2: the overtake automaton
-train overtake --config "$exp/highway_overtake.json"
+# Fig. 2: the overtake automaton, over the highway skills
+train overtake --config "$exp/highway_overtake.json" --pool "$work/highway"
 "$hilorl" automaton --run "$work/overtake" --traces 5 --replay 2 > "$work/overtake_automaton.log" 2>&1
 test -s "$work/overtake/automaton/automaton.json"
 # Tables 3 and 4: three Fetch tasks, both engines, with and without the expert pack
