@@ -184,34 +184,55 @@ void Mlp<S>::zero_grad() {
 
 namespace {
 
+// 64 bytes: one AVX-512 register, or 2-4 narrower ones.
+template <class S>
+struct VecOf;
+template <>
+struct VecOf<float> {
+  typedef float type __attribute__((vector_size(64)));
+};
+template <>
+struct VecOf<double> {
+  typedef double type __attribute__((vector_size(64)));
+};
+template <class S>
+using Vec = typename VecOf<S>::type;
+
+// Rows [r0, r0 + NV lanes) of y = W x + b over the listed non-zero inputs: NV accumulators that
+// stay in registers (the loops unroll fully) while the columns stream past.
+template <int NV, class S>
+void gemv_rows(const S* w, const S* b, int rows, int r0, const int* nz_index, const S* nz_value, int nz, S* y) {
+  using V = Vec<S>;
+  constexpr int kLanes = static_cast<int>(sizeof(V) / sizeof(S));
+  V acc[NV];
+#pragma GCC unroll 16
+  for (int i = 0; i < NV; ++i) std::memcpy(&acc[i], b + r0 + i * kLanes, sizeof(V));
+  for (int k = 0; k < nz; ++k) {
+    const S* c = w + static_cast<size_t>(nz_index[k]) * rows + r0;
+    const S v = nz_value[k];
+#pragma GCC unroll 16
+    for (int i = 0; i < NV; ++i) {
+      V col;
+      std::memcpy(&col, c + i * kLanes, sizeof(V));
+      acc[i] += v * col;
+    }
+  }
+#pragma GCC unroll 16
+  for (int i = 0; i < NV; ++i) std::memcpy(y + r0 + i * kLanes, &acc[i], sizeof(V));
+}
+
 // y = W x + b for one input vector, W column-major (rows x cols). Acting at batch 1 is bound by
-// reading W, so the columns whose input is 0 (about half of them after a ReLU) are skipped, and
-// each block of 4 vectors of output rows stays in registers while the columns stream past.
+// reading W, so the columns whose input is 0 (about half of them after a ReLU) are skipped.
 template <class S>
 void sparse_gemv(const S* w, const S* b, int cols, int rows, const S* x, int* nz_index, S* nz_value, S* y) {
   int nz = 0;
   for (int j = 0; j < cols; ++j)
     if (x[j] != S(0)) nz_index[nz] = j, nz_value[nz] = x[j], ++nz;
-  typedef S V __attribute__((vector_size(64)));  // 64 bytes: one AVX-512 register, or 2-4 narrower ones
-  constexpr int kLanes = static_cast<int>(sizeof(V) / sizeof(S)), kBlock = 4 * kLanes;
-  auto load = [](const S* p) { V v; std::memcpy(&v, p, sizeof v); return v; };
-  auto store = [](S* p, V v) { std::memcpy(p, &v, sizeof v); };
+  constexpr int kLanes = static_cast<int>(sizeof(Vec<S>) / sizeof(S));
   int r0 = 0;
-  for (; r0 + kBlock <= rows; r0 += kBlock) {
-    // Four independent accumulators (named, so that they stay in registers).
-    V a0 = load(b + r0), a1 = load(b + r0 + kLanes), a2 = load(b + r0 + 2 * kLanes), a3 = load(b + r0 + 3 * kLanes);
-    for (int k = 0; k < nz; ++k) {
-      const S* c = w + static_cast<size_t>(nz_index[k]) * rows + r0;
-      const S v = nz_value[k];
-      a0 += v * load(c), a1 += v * load(c + kLanes), a2 += v * load(c + 2 * kLanes), a3 += v * load(c + 3 * kLanes);
-    }
-    store(y + r0, a0), store(y + r0 + kLanes, a1), store(y + r0 + 2 * kLanes, a2), store(y + r0 + 3 * kLanes, a3);
-  }
-  for (; r0 + kLanes <= rows; r0 += kLanes) {
-    V a = load(b + r0);
-    for (int k = 0; k < nz; ++k) a += nz_value[k] * load(w + static_cast<size_t>(nz_index[k]) * rows + r0);
-    store(y + r0, a);
-  }
+  for (; r0 + 16 * kLanes <= rows; r0 += 16 * kLanes) gemv_rows<16>(w, b, rows, r0, nz_index, nz_value, nz, y);
+  for (; r0 + 4 * kLanes <= rows; r0 += 4 * kLanes) gemv_rows<4>(w, b, rows, r0, nz_index, nz_value, nz, y);
+  for (; r0 + kLanes <= rows; r0 += kLanes) gemv_rows<1>(w, b, rows, r0, nz_index, nz_value, nz, y);
   // The rows left over (narrow output layers), in local sums: two chains over the columns, so
   // that neither waits on the other's adds nor on stores to y.
   const int n = rows - r0;
