@@ -73,13 +73,14 @@ json env_preset(const std::string& env_id) {
     })");
   if (env_id == "env.fetch_bullet" || env_id == "env.fetch_ode")
     return json::parse(R"({
-      "env": {"id": ")" + env_id + R"("},
+      "env": {"id": ")" + env_id + R"(", "config": {"reward": "progress"}},
       "volley": 5,
-      "planner": {"config": {"depth": 3, "temperature_decay": 0.97, "temperature_min": 0.05}},
+      "planner": {"config": {"depth": 3, "temperature_decay": 0.985, "temperature_min": 0.03}},
       "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "gamma": 0.95, "buffer_size": 200000}},
-      "pretrain": {"steps": 10000, "episode_steps": 50, "eval_every": 2000, "success": 0.9},
-      "planner_training": {"epochs": 40, "episodes": 16},
-      "joint": {"epochs": 10, "episodes": 8},
+      "pretrain": {"steps": 40000, "episode_steps": 50, "eval_every": 2000, "success": 0.95},
+      "planner_training": {"epochs": 200, "episodes": 32},
+      "joint": {"epochs": 20, "episodes": 16},
+      "ppo": {"critic_lr": 0.01, "value_clip": 1000, "success_threshold": 0.2},
       "eval": {"episodes": 300},
       "automaton": {"traces": 1000}
     })");

@@ -23,6 +23,7 @@ const char* const kFetchDefaultsJson = R"({
   "substeps": 20,
   "timestep": 0.002,
   "reward": "sparse",
+  "progress_scale": 5.0,
   "terminate_on_success": true
 })";
 
@@ -74,9 +75,15 @@ TaskConfig parse_config(const sdk::Config& c) {
   t.substeps = static_cast<uint32_t>(sub);
   t.timestep = positive(c, "timestep", 1e-4, 0.01);
   const std::string reward = c.get<std::string>("reward");
-  if (reward != "sparse" && reward != "dense")
-    throw Error(HLR_ERR_INVALID_ARGUMENT, c.id() + ".reward: '" + reward + "' (sparse or dense)");
-  t.dense_reward = reward == "dense";
+  if (reward == "sparse")
+    t.reward = RewardKind::Sparse;
+  else if (reward == "dense")
+    t.reward = RewardKind::Dense;
+  else if (reward == "progress")
+    t.reward = RewardKind::Progress;
+  else
+    throw Error(HLR_ERR_INVALID_ARGUMENT, c.id() + ".reward: '" + reward + "' (sparse, dense or progress)");
+  t.progress_scale = positive(c, "progress_scale", 0.0, 1000.0);
   t.terminate_on_success = c.get<bool>("terminate_on_success");
   t.fingerprint = std::hash<std::string>{}(c.json_value().dump());
   return t;

@@ -147,6 +147,24 @@ bool FetchTask::task_success() const {
   return at_goal && was_lifted_;  // the composite tasks ask for the lift first
 }
 
+double FetchTask::progress() const {
+  // Stages of a pick-and-place, each worth 1: the open gripper around the cube (the approach
+  // skill's done test; before it, up to 0.5 for closing in from 15 cm), the cube grasped, the
+  // grasped cube raised (1 cm off the table for pick_place; for the composite tasks once it has
+  // been above lift_height), then up to 1 for carrying it towards the goal (from 30 cm); success
+  // is 4. A state test, not a sequence: dropping the cube loses the stages it held.
+  if (error_) return 0.0;
+  if (task_success()) return 4.0;
+  const BodyState cube = phys_->body(kCube);
+  if (grasped()) {
+    const bool raised = cfg_.kind == TaskKind::PickPlace ? cube.pos.z >= scene::kTableTop + half_ + 0.01 : was_lifted_;
+    if (!raised) return 2.0;
+    return 3.0 + std::max(0.0, 1.0 - object_goal_distance() / 0.3);
+  }
+  if (skill_done(kApproach)) return 1.0;
+  return 0.5 * std::max(0.0, 1.0 - l2(grip(), cube.pos) / 0.15);
+}
+
 void FetchTask::sample_layout(uint64_t seed, Vec3& cube, Vec3& goal) const {
   using namespace scene;
   Rng rng{seed ^ 0x6A09E667F3BCC909ull};
@@ -208,6 +226,7 @@ void FetchTask::start(uint32_t mode, uint64_t seed) {
   }
   track_after_step();
   started_ = true;
+  phi_ = progress();
 }
 
 void FetchTask::reset(uint64_t seed, double* o) {
@@ -321,20 +340,30 @@ StepOutcome FetchTask::step(const double* action, double* o) {
     // A blown-up or lost simulation ends the episode with the error metric set; the learner
     // sees the last finite observation, never NaN.
     std::copy(last_obs_.begin(), last_obs_.end(), o);
-    out.reward = -1.0;  // the worst per-step reward of either reward type
+    out.reward = -1.0;  // the worst per-step reward of the sparse and dense rewards
+    // A lost cube loses the progress made (the terminal potential is 0).
+    if (cfg_.reward == RewardKind::Progress) out.reward -= cfg_.progress_scale * phi_, phi_ = 0;
     out.terminated = true;
     return out;
   }
   observe(o);
   std::copy(o, o + obs::kDim, last_obs_.begin());
   const bool ok = task_success();
-  if (cfg_.dense_reward) {
+  if (cfg_.reward == RewardKind::Dense) {
     double r = -object_goal_distance();
     if (cfg_.kind != TaskKind::PickPlace && !was_lifted_)
       r -= std::max(0.0, cfg_.lift_height - phys_->body(kCube).pos.z);
     out.reward = r;
   } else {
     out.reward = ok ? 0.0 : -1.0;
+    if (cfg_.reward == RewardKind::Progress) {
+      // Potential-based shaping (Ng, Harada & Russell 1999, gamma = 1): over an episode the
+      // bonuses sum to scale * (Phi(end) - Phi(start)), so cycling (grab, drop, grab) earns
+      // nothing and the sparse objective's optimal policies stay optimal.
+      const double phi = progress();
+      out.reward += cfg_.progress_scale * (phi - phi_);
+      phi_ = phi;
+    }
   }
   out.terminated = ok && cfg_.terminate_on_success;
   return out;

@@ -15,6 +15,7 @@
 namespace hilorl::fetch {
 
 enum class TaskKind : uint32_t { PickPlace = 0, PickPlaceCorner = 1, PickLiftPlace = 2 };
+enum class RewardKind : uint32_t { Sparse = 0, Dense = 1, Progress = 2 };
 
 struct TaskConfig {
   TaskKind kind = TaskKind::PickPlace;
@@ -32,7 +33,10 @@ struct TaskConfig {
   uint32_t solver_iterations = 8;
   uint32_t substeps = 20;           // physics steps per env step
   double timestep = 0.002;          // s
-  bool dense_reward = false;        // false: -1 until success, 0 at success; true: -distance
+  // sparse: -1 until success, 0 at success (the gym's); dense: -distance; progress: sparse plus
+  // potential-based shaping scale * (Phi(s') - Phi(s)) over the task progress Phi (README).
+  RewardKind reward = RewardKind::Sparse;
+  double progress_scale = 5.0;
   bool terminate_on_success = true;
   uint64_t fingerprint = 0;         // hash of the resolved config (save blobs carry it)
 };
@@ -104,6 +108,8 @@ class FetchTask {
   double finger(int side) const;  // displacement of finger 0 (left, +y) or 1 (right, -y)
   bool grasped() const;
   bool task_success() const;
+  // The task progress Phi in [0, 4] that the "progress" reward shapes with (README).
+  double progress() const;
 
  private:
   enum Body : int { kTable = 0, kCube = 1, kPalm = 2, kLeft = 3, kRight = 4 };
@@ -123,6 +129,7 @@ class FetchTask {
   int slider_[2] = {0, 0};
   Vec3 goal_{};
   bool was_lifted_ = false;
+  double phi_ = 0;  // progress() after the last step (the "progress" reward's previous potential)
   bool touch_[2] = {false, false};  // finger-cube contact during the last substeps of the step
   bool error_ = false;
   bool started_ = false;
