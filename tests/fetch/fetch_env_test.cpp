@@ -188,6 +188,45 @@ TEST_P(FetchEnvTest, CompositeTasks) {
   EXPECT_EQ(env->obs[29], 0.7);
 }
 
+// The progress reward is the sparse reward plus scale * (Phi(s') - Phi(s)): the same actions give
+// the same states, the bonuses telescope to scale * (4 - Phi(start)) on a successful episode
+// (Phi(start) = 0: the cube starts more than 15 cm from the grip point), and the stages show up as
+// bonus steps of at least half a stage.
+TEST_P(FetchEnvTest, ProgressRewardIsPotentialBasedShaping) {
+  for (const char* task : {"pick_place", "pick_lift_place"}) {
+    const std::string t = std::string("\"task\": \"") + task + "\"";
+    auto sparse = make("{" + t + "}");
+    auto progress = make("{" + t + ", \"reward\": \"progress\", \"progress_scale\": 5.0}");
+    auto zero = make("{" + t + ", \"reward\": \"progress\", \"progress_scale\": 0.0}");
+    Policy pol(expert(), "policy.fetch_scripted", sparse->spec);
+    for (uint64_t seed : {3u, 11u}) {
+      ASSERT_EQ(sparse->reset(seed), HLR_OK);
+      ASSERT_EQ(progress->reset(seed), HLR_OK);
+      ASSERT_EQ(zero->reset(seed), HLR_OK);
+      double bonus = 0;
+      int stage_steps = 0;
+      hlr_step_result rs{}, rp{}, rz{};
+      double a[4];
+      for (uint32_t s = 0; s < sparse->spec.max_episode_steps; ++s) {
+        pol.act(sparse->obs.data(), a);
+        ASSERT_EQ(sparse->step(a, &rs), HLR_OK);
+        ASSERT_EQ(progress->step(a, &rp), HLR_OK);
+        ASSERT_EQ(zero->step(a, &rz), HLR_OK);
+        ASSERT_EQ(sparse->obs, progress->obs) << task << " step " << s;
+        EXPECT_EQ(rz.reward, rs.reward);
+        EXPECT_EQ(rp.terminated, rs.terminated);
+        bonus += rp.reward - rs.reward;
+        stage_steps += rp.reward - rs.reward >= 2.5 - 1e-9;
+        if (rs.terminated || rs.truncated) break;
+      }
+      ASSERT_EQ(sparse->metric("success"), 1.0) << task << " seed " << seed;
+      EXPECT_NEAR(bonus, 5.0 * 4.0, 1e-9) << task << " seed " << seed;
+      EXPECT_GE(stage_steps, 3) << task << " seed " << seed;  // approached, grasped, raised (, success)
+    }
+  }
+  EXPECT_THROW(make("{\"reward\": \"shaped\"}"), std::runtime_error);
+}
+
 TEST_P(FetchEnvTest, DeterministicPerSeedAndInterleaved) {
   auto run = [&](Env& env, uint64_t seed, int steps) {
     std::vector<double> trace;
