@@ -418,12 +418,16 @@ TEST_P(FetchEnvTest, BadInputAndLostCube) {
   auto lost = make("{\"max_episode_steps\": 200}");
   ASSERT_EQ(lost->skill_reset(3, 2), HLR_OK);
   bool ended = false;
+  int steps = 0;
   for (int s = 0; s < 60 && !ended; ++s) {
     const double carry[4] = {1, 0, 0, -1}, drop[4] = {0, 0, 0, 1};
     ASSERT_EQ(lost->step(lost->obs[0] < 1.59 ? carry : drop, &r), HLR_OK) << lost->error();
     ended = r.terminated;
+    ++steps;
   }
   EXPECT_TRUE(ended);
+  // Losing the cube costs -1 for this step and each step left, as running out the clock would.
+  EXPECT_EQ(r.reward, -static_cast<double>(200 - (steps - 1)));
   EXPECT_EQ(lost->metric("error"), 1.0);
   EXPECT_EQ(lost->metric("success"), 0.0);
   for (double v : lost->obs) EXPECT_TRUE(std::isfinite(v));

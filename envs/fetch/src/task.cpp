@@ -196,6 +196,7 @@ void FetchTask::start(uint32_t mode, uint64_t seed) {
   mode_ = mode;
   seed_ = seed;
   actions_.clear();
+  steps_ = 0;
   error_ = false;
   was_lifted_ = false;
   Vec3 cube, goal;
@@ -333,6 +334,7 @@ void FetchTask::observe(double* o) const {
 StepOutcome FetchTask::step(const double* action, double* o) {
   if (!started_) throw Error(HLR_ERR_STATE, "step before reset");
   if (actions_.size() + 4 <= actions_.capacity()) actions_.insert(actions_.end(), action, action + 4);
+  const uint32_t steps_before = steps_++;
   physics_step(action);
   track_after_step();
   StepOutcome out;
@@ -340,7 +342,10 @@ StepOutcome FetchTask::step(const double* action, double* o) {
     // A blown-up or lost simulation ends the episode with the error metric set; the learner
     // sees the last finite observation, never NaN.
     std::copy(last_obs_.begin(), last_obs_.end(), o);
-    out.reward = -1.0;  // the worst per-step reward of the sparse and dense rewards
+    // The worst per-step reward (-1 for sparse and progress; dense costs are below 1 m) for this
+    // step and every step left: in the gym a lost cube keeps failing until truncation, and
+    // ending the episode early must not beat running out the clock.
+    out.reward = -static_cast<double>(cfg_.max_episode_steps > steps_before ? cfg_.max_episode_steps - steps_before : 1u);
     // A lost cube loses the progress made (the terminal potential is 0).
     if (cfg_.reward == RewardKind::Progress) out.reward -= cfg_.progress_scale * phi_, phi_ = 0;
     out.terminated = true;

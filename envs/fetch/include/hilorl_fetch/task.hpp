@@ -129,6 +129,7 @@ class FetchTask {
   int slider_[2] = {0, 0};
   Vec3 goal_{};
   bool was_lifted_ = false;
+  uint32_t steps_ = 0;  // env steps since the start
   double phi_ = 0;  // progress() after the last step (the "progress" reward's previous potential)
   bool touch_[2] = {false, false};  // finger-cube contact during the last substeps of the step
   bool error_ = false;
