@@ -75,7 +75,7 @@ json env_preset(const std::string& env_id) {
     return json::parse(R"({
       "env": {"id": ")" + env_id + R"(", "config": {"reward": "progress"}},
       "volley": 5,
-      "planner": {"config": {"depth": 3, "temperature_decay": 0.985, "temperature_min": 0.01}},
+      "planner": {"config": {"depth": 3, "temperature_decay": 0.985, "temperature_min": 0.01, "restart_at_min": false}},
       "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "gamma": 0.95, "buffer_size": 200000}},
       "pretrain": {"steps": 40000, "episode_steps": 50, "eval_every": 2000, "success": 0.95},
       "planner_training": {"epochs": 200, "episodes": 32},
