@@ -154,7 +154,9 @@ void check(const json& cfg) {
 }  // namespace
 
 json resolve_run_config_over(const json& base, const std::string& file_json, const std::vector<std::string>& sets) {
-  json cfg = base;
+  // Over the defaults, so that keys added since the base was written get their defaults.
+  json cfg = run_defaults();
+  merge(cfg, base, "base");
   const json id = cfg["env"]["id"];
   merge(cfg, parse_file(file_json), "config");
   for (const auto& s : sets) merge(cfg, parse_set(s), "--set");

@@ -146,6 +146,18 @@ TEST(Loop, ChangingAComponentDropsTheConfigOfTheOneItReplaces) {
   EXPECT_EQ(c["planner"]["config"]["depth"], 7);
 }
 
+TEST(Loop, FineTuningConfigIsTheSourceRunsChangedAndMayLackNewerKeys) {
+  json base = resolve_run_config("env.highway", "", {"seed=3"});
+  base["joint"].erase("train_planner");  // written before the key existed
+  json c = resolve_run_config_over(base, R"({"joint": {"train_planner": false}})", {"env.config.lanes_count=3"});
+  EXPECT_EQ(c["seed"], 3);
+  EXPECT_EQ(c["joint"]["train_planner"], false);
+  EXPECT_EQ(c["env"]["config"]["lanes_count"], 3);
+  EXPECT_EQ(c["planner"]["config"]["depth"], 7);
+  EXPECT_THROW(resolve_run_config_over(base, "", {"env.id=env.waypoints"}), Error);
+  EXPECT_THROW(resolve_run_config_over(base, "", {"joint.train_planer=false"}), Error);
+}
+
 TEST(Loop, ConfigErrorsNameTheKey) {
   try {
     resolve_run_config("env.waypoints", "", {"ppo.clipp=0.1"});
