@@ -24,7 +24,7 @@ const json& run_defaults() {
       "updates_per_step": 1
     },
     "planner_training": {"epochs": 30, "episodes": 16},
-    "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true, "option_reward": "skill+env", "train_planner": true},
+    "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true, "option_reward": "skill+env", "train_planner": true, "reset_replay": false},
     "flat": {"steps": 20000, "eval_every": 5000, "updates_per_step": 1},
     "ppo": {
       "lr": 0.005,
@@ -67,7 +67,7 @@ json env_preset(const std::string& env_id) {
       "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "gamma": 0.99, "actor_lr": 0.0005, "critic_lr": 0.0005, "buffer_size": 50000}},
       "pretrain": {"steps": 60000, "episode_steps": 60, "eval_every": 3000, "success": 0.9},
       "planner_training": {"epochs": 40, "episodes": 16},
-      "joint": {"epochs": 20, "episodes": 8},
+      "joint": {"epochs": 20, "episodes": 8, "reset_replay": true},
       "eval": {"episodes": 500},
       "automaton": {"traces": 2000}
     })");

@@ -262,7 +262,8 @@ void Trainer::write_pool() {
   nlohmann::json pool = {{"policy", opt_.config["policy"]}, {"options", nlohmann::json::array()}};
   for (uint32_t k = 0; k < h_->option_count(); ++k) {
     std::string file = std::to_string(k) + "_" + h_->option_names()[k] + ".bin";
-    std::vector<uint8_t> blob = seal_checkpoint(h_->master().options[k]->save(0));
+    // With the replay buffer: a run that loads the pool continues exactly as this one does.
+    std::vector<uint8_t> blob = seal_checkpoint(h_->master().options[k]->save(HLR_POLICY_SAVE_REPLAY));
     write_file_atomic(dir + "/" + file, blob.data(), blob.size());
     pool["options"].push_back({{"skill", h_->option_names()[k]}, {"file", file}});
   }
@@ -311,6 +312,12 @@ void Trainer::train_planner(bool joint) {
   const bool update_planner = !joint || sc["train_planner"].get<bool>();
   const double threshold = cfg["ppo"]["success_threshold"];
   const std::string stage = joint ? "joint" : "planner";
+  if (joint && s_->epoch == 0 && sc["reset_replay"].get<bool>()) {
+    // The options' reward changes here (the skill's, then Eq. 4's surrogate): optionally their
+    // replay buffers start empty rather than mixing the two.
+    for (auto& o : h_->master().options) o->load(o->save(0));
+    h_->sync_replicas(true);
+  }
   const int sm = h_->success_metric();
   for (; s_->epoch < epochs; ++s_->epoch) {
     check_interrupt();

@@ -216,3 +216,22 @@ TEST(Loop, FineTuneFromARunWithTheDecisionsFrozen) {
   EXPECT_THROW(Trainer(registry(), bad), Error);
   for (const auto& d : {a, b, c, bad.from_run}) fs::remove_all(d);
 }
+
+// A pool holds the options with their replay buffers, so loading it continues exactly as the
+// run that pre-trained them: the same evaluation, with and without joint.reset_replay.
+TEST(Loop, APoolRunIsTheSameRunAsPreTrainingInProcess) {
+  for (const char* reset : {"joint.reset_replay=false", "joint.reset_replay=true"}) {
+    std::string a = tmpdir("pool_full"), p = tmpdir("pool_only"), b = tmpdir("pool_used");
+    EvalReport full = Trainer(registry(), small(a, {reset})).run();
+    TrainOptions pre = small(p, {reset});
+    pre.pretrain_only = true;
+    Trainer(registry(), pre).run();
+    TrainOptions use = small(b, {reset});
+    use.pool_dir = p + "/pretrained";
+    EvalReport pooled = Trainer(registry(), use).run();
+    EXPECT_EQ(full.ret.mean, pooled.ret.mean) << reset;
+    EXPECT_EQ(full.metrics.at("success").mean, pooled.metrics.at("success").mean) << reset;
+    EXPECT_EQ(full.length.mean, pooled.length.mean) << reset;
+    for (const auto& d : {a, p, b}) fs::remove_all(d);
+  }
+}
