@@ -81,9 +81,7 @@ class DlmPlanner final : public hilorl::sdk::Planner {
       require(v > 0 && v <= 1, HLR_ERR_INVALID_ARGUMENT, key(k) + " must be in (0, 1]");
     require(tau_min_ > 0 && tau_min_ < tau0_, HLR_ERR_INVALID_ARGUMENT,
             key("temperature_min") + " must be in (0, temperature)");
-    const std::string ev = cfg.get<std::string>("eval");
-    require(ev == "hard" || ev == "soft", HLR_ERR_INVALID_ARGUMENT, key("eval") + " must be \"hard\" or \"soft\", got \"" + ev + "\"");
-    soft_eval_ = ev == "soft";
+    soft_eval_ = cfg.choice<bool>("eval", {{"hard", false}, {"soft", true}});
     max_channels_ = cfg.get<uint32_t>("explain_max_channels");
     require(max_channels_ >= 1 && max_channels_ <= 20, HLR_ERR_INVALID_ARGUMENT, key("explain_max_channels") + " must be in 1 .. 20");
     const double cache_mb = cfg.get<double>("noise_cache_mb");

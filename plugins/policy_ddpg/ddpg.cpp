@@ -97,15 +97,7 @@ Config Config::from(const sdk::Config& c) {
   in_range(k.target_noise, 0, 10, "target_noise");
   k.target_noise_clip = c.get<double>("target_noise_clip");
   in_range(k.target_noise_clip, 0, 10, "target_noise_clip");
-  const std::string noise = c.get<std::string>("noise");
-  if (noise == "gaussian")
-    k.noise = Noise::gaussian;
-  else if (noise == "ou")
-    k.noise = Noise::ou;
-  else if (noise == "none")
-    k.noise = Noise::none;
-  else
-    throw Error(HLR_ERR_INVALID_ARGUMENT, key("noise") + " = '" + noise + "' (expected gaussian, ou or none)");
+  k.noise = c.choice<Noise>("noise", {{"gaussian", Noise::gaussian}, {"ou", Noise::ou}, {"none", Noise::none}});
   k.noise_std = c.get<double>("noise_std");
   in_range(k.noise_std, 0, 10, "noise_std");
   k.ou_theta = c.get<double>("ou_theta");

@@ -34,6 +34,23 @@ TEST(Config, WrongTypeNamesTheKey) {
   }
 }
 
+TEST(Config, ChoiceMapsANamedOptionAndNamesTheKeyOtherwise) {
+  enum class Mode { slow, fast };
+  const std::initializer_list<std::pair<const char*, Mode>> modes = {{"slow", Mode::slow}, {"fast", Mode::fast}};
+  EXPECT_EQ(Config(R"({"m": "fast"})", R"({"m": "slow"})", "x").choice<Mode>("m", modes), Mode::fast);
+  EXPECT_EQ(Config("", R"({"m": "slow"})", "x").choice<Mode>("m", modes), Mode::slow);
+  for (const char* bad : {R"({"m": "medium"})", R"({"m": 3})"}) {
+    try {
+      Config(bad, R"({"m": "slow"})", "x").choice<Mode>("m", modes);
+      FAIL() << bad;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.status, HLR_ERR_INVALID_ARGUMENT);
+      EXPECT_NE(std::string(e.what()).find("x.m"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("\"slow\", \"fast\""), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Config, NonObjectIsRejected) {
   EXPECT_THROW(Config("[1,2]", "{}", "x"), Error);
 }

@@ -39,16 +39,9 @@ double positive(const sdk::Config& c, const char* key, double lo, double hi) {
 
 TaskConfig parse_config(const sdk::Config& c) {
   TaskConfig t;
-  const std::string task = c.get<std::string>("task");
-  if (task == "pick_place")
-    t.kind = TaskKind::PickPlace;
-  else if (task == "pick_place_corner")
-    t.kind = TaskKind::PickPlaceCorner;
-  else if (task == "pick_lift_place")
-    t.kind = TaskKind::PickLiftPlace;
-  else
-    throw Error(HLR_ERR_INVALID_ARGUMENT, c.id() + ".task: unknown task '" + task +
-                                              "' (pick_place, pick_place_corner, pick_lift_place)");
+  t.kind = c.choice<TaskKind>("task", {{"pick_place", TaskKind::PickPlace},
+                                        {"pick_place_corner", TaskKind::PickPlaceCorner},
+                                        {"pick_lift_place", TaskKind::PickLiftPlace}});
   // Fingertips sit 1.25 cm below the grip point: smaller cubes cannot be grasped off the table;
   // fully open fingers leave a 10 cm gap.
   t.cube_size = positive(c, "cube_size", 0.026, 0.09);
@@ -74,15 +67,8 @@ TaskConfig parse_config(const sdk::Config& c) {
   if (sub < 1 || sub > 1000) throw Error(HLR_ERR_INVALID_ARGUMENT, c.id() + ".substeps must be in [1, 1000]");
   t.substeps = static_cast<uint32_t>(sub);
   t.timestep = positive(c, "timestep", 1e-4, 0.01);
-  const std::string reward = c.get<std::string>("reward");
-  if (reward == "sparse")
-    t.reward = RewardKind::Sparse;
-  else if (reward == "dense")
-    t.reward = RewardKind::Dense;
-  else if (reward == "progress")
-    t.reward = RewardKind::Progress;
-  else
-    throw Error(HLR_ERR_INVALID_ARGUMENT, c.id() + ".reward: '" + reward + "' (sparse, dense or progress)");
+  t.reward = c.choice<RewardKind>(
+      "reward", {{"sparse", RewardKind::Sparse}, {"dense", RewardKind::Dense}, {"progress", RewardKind::Progress}});
   t.progress_scale = positive(c, "progress_scale", 0.0, 1000.0);
   t.terminate_on_success = c.get<bool>("terminate_on_success");
   t.fingerprint = std::hash<std::string>{}(c.json_value().dump());

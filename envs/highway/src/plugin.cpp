@@ -82,23 +82,11 @@ bool boolean(const sdk::Config& c, const char* key) {
   return j.get<bool>();
 }
 
-std::string choice(const sdk::Config& c, const char* key, std::initializer_list<const char*> options) {
-  const auto& j = c.at(key);
-  std::string list;
-  for (const char* o : options) list += std::string(list.empty() ? "" : ", ") + "\"" + o + "\"";
-  if (!j.is_string()) bad(key, "must be one of " + list);
-  const std::string s = j.get<std::string>();
-  for (const char* o : options)
-    if (s == o) return s;
-  bad(key, "unknown value \"" + s + "\" (one of " + list + ")");
-}
-
 highway::Config parse(const sdk::Config& c) {
   highway::Config h;
-  h.scenario = choice(c, "scenario", {"highway", "overtake"}) == "overtake" ? highway::Scenario::Overtake
-                                                                             : highway::Scenario::Highway;
-  h.observation = choice(c, "observation", {"relational", "kinematics"}) == "kinematics" ? highway::ObsKind::Kinematics
-                                                                                          : highway::ObsKind::Relational;
+  using highway::Scenario, highway::ObsKind, highway::SteeringMode, highway::Culling;
+  h.scenario = c.choice<Scenario>("scenario", {{"highway", Scenario::Highway}, {"overtake", Scenario::Overtake}});
+  h.observation = c.choice<ObsKind>("observation", {{"relational", ObsKind::Relational}, {"kinematics", ObsKind::Kinematics}});
   h.lanes_count = integer(c, "lanes_count");
   h.vehicles_count = integer(c, "vehicles_count");
   h.vehicles_density = number(c, "vehicles_density");
@@ -118,8 +106,8 @@ highway::Config parse(const sdk::Config& c) {
   h.other_vehicles_check_collisions = boolean(c, "other_vehicles_check_collisions");
   range2(c, "acceleration_range", h.acceleration_range);
   range2(c, "steering_range", h.steering_range);
-  h.steering_mode = choice(c, "steering_mode", {"angle", "lateral_speed"}) == "lateral_speed" ? highway::SteeringMode::LateralSpeed
-                                                                                             : highway::SteeringMode::Angle;
+  h.steering_mode =
+      c.choice<SteeringMode>("steering_mode", {{"angle", SteeringMode::Angle}, {"lateral_speed", SteeringMode::LateralSpeed}});
   h.lateral_speed_max = number(c, "lateral_speed_max");
   range2(c, "ego_speed_range", h.ego_speed_range);
   h.lane_width = number(c, "lane_width");
@@ -130,10 +118,9 @@ highway::Config parse(const sdk::Config& c) {
   range2(c, "overtake_speed_range", h.overtake_speed_range);
   h.success_reward = number(c, "success_reward");
   h.terminate_on_success = boolean(c, "terminate_on_success");
-  const std::string cull = choice(c, "collision_culling", {"sweep", "fcl_broadphase", "all_pairs"});
-  h.collision_culling = cull == "fcl_broadphase" ? highway::Culling::FclBroadphase
-                        : cull == "all_pairs"    ? highway::Culling::AllPairs
-                                                 : highway::Culling::Sweep;
+  h.collision_culling = c.choice<Culling>(
+      "collision_culling",
+      {{"sweep", Culling::Sweep}, {"fcl_broadphase", Culling::FclBroadphase}, {"all_pairs", Culling::AllPairs}});
   try {
     h.validate();
   } catch (const highway::ConfigError& e) {

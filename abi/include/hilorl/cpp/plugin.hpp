@@ -18,9 +18,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -121,6 +123,18 @@ class Config {
     }
   }
   const json& at(const std::string& key) const { return values_.at(key); }
+  // A string key that names one of `options`, mapped to its value; anything else is an error
+  // that names the key and lists the options: c.choice("noise", {{"gaussian", N::g}, {"ou", N::ou}}).
+  template <class T>
+  T choice(const std::string& key, std::initializer_list<std::pair<const char*, T>> options) const {
+    const json& j = values_.at(key);
+    std::string list;
+    for (const auto& o : options) list += std::string(list.empty() ? "" : ", ") + "\"" + o.first + "\"";
+    if (j.is_string())
+      for (const auto& o : options)
+        if (j.get<std::string>() == o.first) return o.second;
+    throw Error(HLR_ERR_INVALID_ARGUMENT, id_ + "." + key + ": " + j.dump() + " is not one of " + list);
+  }
 
  private:
   std::string id_;
