@@ -627,16 +627,8 @@ std::unique_ptr<Trainer> Trainer::open_run(const Registry& registry, const std::
   std::vector<uint8_t> ck = open_checkpoint(read_file(run_dir + "/checkpoint.bin"), run_dir + "/checkpoint.bin");
   sdk::Reader r(ck.data(), ck.size(), run_dir);
   r.expect_magic(kStateMagic, kStateVersion);
-  r.get_string();
-  r.get_string();
-  r.get<uint32_t>();
-  r.get<uint32_t>();
-  r.get<uint64_t>();
-  r.get<uint64_t>();
-  r.get<uint64_t>();
-  r.get<uint64_t>();
-  uint64_t rows = r.get<uint64_t>();
-  for (uint64_t i = 0; i < rows; ++i) r.get_string();
+  r.get_string();  // the config, checked against config.json by the load
+  read_state(r);
   o.flat = r.get<uint8_t>() != 0;
   if (workers > 0) o.config["workers"] = workers;
   return std::make_unique<Trainer>(registry, o);
