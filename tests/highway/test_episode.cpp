@@ -325,20 +325,31 @@ TEST(Skills, StartStatesAndRewardShape) {
     sim.refresh();
     EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 30, 1e-9);
   }
-  // Most accelerate starts put a slower car 20-60 m ahead in the ego's lane, the rest a clear
-  // 40 m; a closer car costs reward (time gap below 1.5 s) at the same speed error.
-  int close = 0;
+  // Half of the accelerate starts put a slower car (lane changes off) 20-60 m ahead in the ego's
+  // lane; the rest start on a clear 40 m or in the traffic as it is, with 15 m clear ahead.
+  int placed = 0, fast = 0;
   for (uint64_t seed = 0; seed < 40; ++seed) {
     sim.skill_reset(kAccelerate, seed);
     const auto& v = sim.vehicles();
     double nearest = 1e9, vf = 0;
+    bool fixed = false;
     for (size_t i = 1; i < v.size(); ++i)
-      if (v[i].lane == v[0].lane && v[i].x > v[0].x && v[i].x - v[0].x < nearest) nearest = v[i].x - v[0].x, vf = v[i].speed;
-    EXPECT_GE(nearest - 5, 20 - 1e-9) << "seed " << seed;
-    if (nearest - 5 <= 60 && vf < v[0].speed) ++close;
+      if (v[i].lane == v[0].lane && v[i].x > v[0].x && v[i].x - v[0].x < nearest)
+        nearest = v[i].x - v[0].x, vf = v[i].speed, fixed = !v[i].enable_lane_change;
+    EXPECT_GE(nearest - 5, 15 - 1e-9) << "seed " << seed;
+    if (fixed) {
+      ++placed;
+      EXPECT_GE(nearest - 5, 20 - 1e-9) << "seed " << seed;
+      EXPECT_LE(nearest - 5, 60 + 1e-9) << "seed " << seed;
+      EXPECT_LT(vf, v[0].speed) << "seed " << seed;
+    }
+    EXPECT_GE(v[0].speed, 15 - 1e-9);
+    EXPECT_LE(v[0].speed, 35 + 1e-9);
+    if (v[0].speed > 30) ++fast;  // above the goal: holding 30 m/s is learned from both sides
   }
-  EXPECT_GE(close, 20);
-  EXPECT_LE(close, 38);
+  EXPECT_GE(placed, 12);
+  EXPECT_LE(placed, 28);
+  EXPECT_GE(fast, 4);
   {
     sim.skill_reset(kAccelerate, 9);
     auto& v = sim.vehicles();
@@ -359,6 +370,58 @@ TEST(Skills, StartStatesAndRewardShape) {
     sim.skill_status(kAccelerate, &near_r, &dn);
     // speed error 7.5 instead of 5 (-0.25) and the time-gap penalty (-1)
     EXPECT_NEAR(near_r - far_r, -1.25, 1e-9);
+    // Far above the capped goal, braking still pays: 27.5 m/s off costs 2.75 (not the 1 of a
+    // term saturating at 10 m/s) against 1.75 at 30 m/s; time gaps 0.25 / 0.33 s of 1.5 s.
+    double at30, at40;
+    v[0].speed = 30;
+    sim.refresh();
+    sim.skill_status(kAccelerate, &at30, &dn);
+    v[0].speed = 40;
+    sim.refresh();
+    sim.skill_status(kAccelerate, &at40, &dn);
+    EXPECT_NEAR(at40 - at30, -1.0 - 2 * (15.0 / 45 - 15.0 / 60), 1e-9);
+  }
+  {
+    // A car straddling a lane line has the cars of both lanes ahead of it: the goal, the
+    // reward and the `ahead` row all see the slow car in the lane it half occupies.
+    sim.skill_reset(kAccelerate, 9);
+    auto& v = sim.vehicles();
+    v.resize(1);
+    v[0].y = 10.1, v[0].heading = 0, v[0].speed = 25;  // between lanes 2 (y = 8) and 3 (y = 12)
+    Vehicle f = v[0];
+    f.is_ego = 0, f.speed = 20, f.y = 12;
+    f.x = v[0].x + 5 + 15;
+    v.push_back(f);
+    sim.refresh();
+    EXPECT_EQ(sim.ego().lane, 3);
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 12.5, 1e-9);
+    v[0].y = 9.9;  // closest lane 2: the car is still the one ahead
+    sim.refresh();
+    EXPECT_EQ(sim.ego().lane, 2);
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 12.5, 1e-9);
+    double o[kObsDim];
+    sim.observe(o);
+    EXPECT_EQ(o[obs::kAhead], 1);
+    EXPECT_NEAR(o[obs::kAhead + 1], 20.0 / 5, 1e-9);  // 20 m = 4 vehicle lengths
+  }
+  {
+    // accelerate is done at a settled goal only after 5 s of driving.
+    sim.skill_reset(kAccelerate, 9);
+    auto& v = sim.vehicles();
+    v.resize(1);
+    v[0].y = 4 * v[0].lane, v[0].heading = 0, v[0].speed = 30;
+    sim.refresh();
+    double r;
+    bool dn = true;
+    sim.skill_status(kAccelerate, &r, &dn);
+    EXPECT_FALSE(dn);
+    int t = 0;
+    for (; t < 100 && !dn; ++t) {
+      sim.step(0.0, 0.0);  // acceleration 0: hold 30 m/s on the free road
+      sim.skill_status(kAccelerate, &r, &dn);
+    }
+    EXPECT_TRUE(dn);
+    EXPECT_EQ(t, 25);  // 5 s at 5 Hz
   }
   // Same seed, same start.
   sim.skill_reset(kAccelerate, 9);

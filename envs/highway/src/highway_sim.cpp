@@ -292,24 +292,30 @@ void Sim::sort_order() {
 
 int32_t Sim::front_in(int32_t i, int32_t lane) const {
   if (lane < 0 || lane >= cfg_.lanes_count) return -1;
-  const uint32_t bit = 1u << lane;
-  const double s = v_[i].x;
-  const int32_t r = rank_[i], n = static_cast<int32_t>(order_.size());
-  // Cars at exactly the same s sort before us by id; they count as "ahead" (s_v >= s).
-  for (int32_t q = r - 1; q >= 0 && v_[order_[q]].x == s; --q)
-    if (v_[order_[q]].lane_mask & bit) return order_[q];
-  for (int32_t q = r + 1; q < n; ++q)
-    if (v_[order_[q]].lane_mask & bit) return order_[q];
-  return -1;
+  return front_among(i, 1u << lane);
 }
 
 int32_t Sim::rear_in(int32_t i, int32_t lane) const {
   if (lane < 0 || lane >= cfg_.lanes_count) return -1;
-  const uint32_t bit = 1u << lane;
+  return rear_among(i, 1u << lane);
+}
+
+int32_t Sim::front_among(int32_t i, uint32_t lanes) const {
+  const double s = v_[i].x;
+  const int32_t r = rank_[i], n = static_cast<int32_t>(order_.size());
+  // Cars at exactly the same s sort before us by id; they count as "ahead" (s_v >= s).
+  for (int32_t q = r - 1; q >= 0 && v_[order_[q]].x == s; --q)
+    if (v_[order_[q]].lane_mask & lanes) return order_[q];
+  for (int32_t q = r + 1; q < n; ++q)
+    if (v_[order_[q]].lane_mask & lanes) return order_[q];
+  return -1;
+}
+
+int32_t Sim::rear_among(int32_t i, uint32_t lanes) const {
   const double s = v_[i].x;
   for (int32_t q = rank_[i] - 1; q >= 0; --q) {
     const Vehicle& c = v_[order_[q]];
-    if (c.x < s && (c.lane_mask & bit)) return order_[q];
+    if (c.x < s && (c.lane_mask & lanes)) return order_[q];
   }
   return -1;
 }

@@ -163,6 +163,10 @@ class Sim {
   double lane_y(int32_t lane) const { return lane * cfg_.lane_width; }
   int32_t front_in(int32_t i, int32_t lane) const;
   int32_t rear_in(int32_t i, int32_t lane) const;
+  // The nearest car ahead of / behind car i that counts in any of `lanes` (a bit mask). For the
+  // ego, its own lane_mask: a car straddling two lanes has the cars of both in front of it.
+  int32_t front_among(int32_t i, uint32_t lanes) const;
+  int32_t rear_among(int32_t i, uint32_t lanes) const;
   void relational(double* out) const;
   void kinematics(double* out) const;
   void tail(double* out) const;

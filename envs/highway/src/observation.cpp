@@ -99,8 +99,10 @@ void Sim::relational(double* out) const {
   out[3] = clampd(evx, -k::kMaxSpeed, k::kMaxSpeed);
   out[4] = clampd(evy, -k::kMaxSpeed, k::kMaxSpeed);
   const int32_t L = e.lane;
-  row(out + obs::kAhead, front_in(0, L), xr, 0);
-  row(out + obs::kBehind, rear_in(0, L), -xr, 0);
+  // Ahead / behind: in any lane the ego counts in (two while it straddles a line), so that a
+  // car it can run into is always the one it sees.
+  row(out + obs::kAhead, front_among(0, e.lane_mask), xr, 0);
+  row(out + obs::kBehind, rear_among(0, e.lane_mask), -xr, 0);
   auto nearest = [&](int32_t lane) {
     const int32_t f = front_in(0, lane), r = rear_in(0, lane);
     if (f < 0) return r;

@@ -13,6 +13,7 @@ namespace highway {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+constexpr double kAccelerateHoldSeconds = 5.0;
 double wrap(double x) { return x - 2 * kPi * std::floor((x + kPi) / (2 * kPi)); }
 }  // namespace
 
@@ -52,7 +53,7 @@ void Sim::skill_reset(uint32_t skill, uint64_t seed) {
   e.y = lane_y(lane) + (keeper ? rng_.uniform(-1.2, 1.2) : rng_.uniform(-0.5, 0.5));
   e.heading = keeper ? rng_.uniform(-0.15, 0.15) : rng_.uniform(-0.03, 0.03);
   if (skill == kAccelerate)
-    e.speed = rng_.uniform(15, 25);
+    e.speed = rng_.uniform(15, 35);
   else if (skill == kDecelerate)
     e.speed = rng_.uniform(22, 30);
   else
@@ -61,12 +62,16 @@ void Sim::skill_reset(uint32_t skill, uint64_t seed) {
   refresh();
   // Clear the stretch the skill needs so its episodes start safe (traffic elsewhere stays).
   const double x = e.x;
-  if (skill == kAccelerate) {
+  // accelerate: a quarter of the episodes in the traffic as it is (only the car's own spot
+  // cleared), a quarter on a clear stretch, half behind a slower car placed close ahead.
+  const uint32_t accelerate_start = skill == kAccelerate ? rng_.below(4) : 0;
+  if (skill == kAccelerate && accelerate_start == 1) clear_around(lane, x - 10, x + 20);
+  if (skill == kAccelerate && accelerate_start != 1) {
     clear_around(lane, x - 20, x + 40);  // slower cars beyond 40 m teach the cap
-    // Three quarters of the episodes start with a slower car close ahead (gap 20-60 m, 2-8 m/s slower):
-    // the planner hands over to accelerate right behind cars, so braking to a safe gap has to
-    // be learned, not only the free-road speed-up.
-    if (rng_.below(4) != 0) {
+    // Slower car close ahead (gap 20-60 m, 2-8 m/s slower): the planner hands over to
+    // accelerate right behind cars, so braking to a safe gap has to be learned, not only the
+    // free-road speed-up.
+    if (accelerate_start >= 2) {
       clear_around(lane, x + 40, x + 80);  // room for the placed car
       Vehicle& ego = v_[0];  // clear_around reallocated v_: `e` is stale here
       ego.speed = std::max(ego.speed, 22.0);
@@ -101,7 +106,7 @@ double Sim::skill_goal_speed(uint32_t skill) const {
     // closed on at most (gap - safe gap) / 2 s faster than its speed (safe gap: 10 m + 1 s). An
     // option that runs into the car ahead is useless to a planner that decides once a volley.
     double goal = std::min(cfg_.reward_speed_range[1], vmax);
-    const int32_t f = front_in(0, e.lane);
+    const int32_t f = front_among(0, e.lane_mask);
     if (f >= 0) {
       const double vf = v_[f].speed * std::cos(v_[f].heading);
       const double gap = v_[f].x - e.x - k::kLength;
@@ -111,7 +116,7 @@ double Sim::skill_goal_speed(uint32_t skill) const {
   }
   if (skill == kDecelerate) {
     double goal = cfg_.reward_speed_range[0];
-    const int32_t f = front_in(0, e.lane);
+    const int32_t f = front_among(0, e.lane_mask);
     if (f >= 0 && v_[f].x - e.x <= 60) goal = std::min(goal, v_[f].speed * std::cos(v_[f].heading) - 2);
     return std::max(goal, vmin);
   }
@@ -135,18 +140,19 @@ void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
   // there is not learnable without memory, and a lane keeper takes over after a merge anyway.
   if (skill == kMergeLeft || skill == kMergeRight) ok = e.lane == lane && std::abs(ey) <= 0.25 * cfg_.lane_width;
   if (skill == kAccelerate) {
-    r -= std::min(std::abs(dv) / 10, 1.0);
+    // Saturating late (3 = 30 m/s off): far above a goal capped behind a slow car, braking
+    // must still pay.
+    r -= std::min(std::abs(dv) / 10, 3.0);
     // Time-gap penalty below 1.5 s (up to -2 at touching): a dense braking signal long before
     // a crash would teach it; the goal's safe gap (10 m + 1 s) is just outside it.
-    const int32_t fr = front_in(0, e.lane);
-    if (fr >= 0) {
-      const double gap = v_[fr].x - e.x - k::kLength;
+    const int32_t f = front_among(0, e.lane_mask);
+    if (f >= 0) {
+      const double gap = v_[f].x - e.x - k::kLength;
       r -= 2 * std::min(std::max(1.0 - gap / (1.5 * std::max(forward, 1.0)), 0.0), 1.0);
     }
     // Done only at a settled goal: the free-road speed, or following the car ahead at its speed
     // (goal = its speed at the safe gap). Ending on a transient goal would end the episodes
     // before the option ever has to brake for a slower car.
-    const int32_t f = front_in(0, e.lane);
     const bool free_road = goal >= std::min(cfg_.reward_speed_range[1], cfg_.ego_speed_range[1]) - 1e-9;
     const bool following = f >= 0 && std::abs(goal - v_[f].speed * std::cos(v_[f].heading)) <= 1.0;
     ok = ok && std::abs(dv) <= 1.0 && (free_road || following);
@@ -160,7 +166,10 @@ void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
   // accelerate's crash costs more: it is the only skill that drives into traffic at speed.
   if (crashed_) r = skill == kAccelerate ? -10 : -3, ok = false;
   *reward = r;
-  *done = ok;
+  // accelerate's episodes end at a settled goal only once it has driven 5 s: a planner leaves it
+  // in charge for many volleys, so holding the goal (not overshooting past 30 m/s into the next
+  // car) must be learned as well as reaching it.
+  *done = ok && (skill != kAccelerate || time_ >= kAccelerateHoldSeconds - 1e-9);
 }
 
 }  // namespace highway
