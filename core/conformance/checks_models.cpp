@@ -481,10 +481,12 @@ void check_planner_params(Context& ctx) {
   PlannerSetup s;
   auto p = s.make(ctx, ctx.rng("planner.params").next());
   hlr_planner_params a = p->params(), b = p->params();
-  expect(a.count > 0, "the planner has no parameters");
-  expect(a.params && a.grads, "params or grads pointer is NULL");
-  expect(a.params != a.grads, "params and grads are the same buffer");
-  expect(a.params == b.params && a.grads == b.grads && a.count == b.count, "params() returns different buffers on each call");
+  expect(a.count == b.count, "params() returns a different count on each call");
+  if (a.count > 0) {  // count 0: a fixed planner, nothing to train
+    expect(a.params && a.grads, "params or grads pointer is NULL");
+    expect(a.params != a.grads, "params and grads are the same buffer");
+    expect(a.params == b.params && a.grads == b.grads, "params() returns different buffers on each call");
+  }
   for (uint64_t i = 0; i < a.count; ++i) expect(std::isfinite(a.params[i]), "parameter " + std::to_string(i) + " is " + fmt(a.params[i]));
   // The schedule advances and restarts with finite values.
   for (auto [ev, ok] : {std::pair{HLR_SCHEDULE_EPOCH, true}, std::pair{HLR_SCHEDULE_EPOCH, false}, std::pair{HLR_SCHEDULE_RESTART, false}}) {
@@ -528,6 +530,7 @@ void check_planner_gradient(Context& ctx) {
   random_preds(r, rows, s.inputs, preds);
   for (auto& x : w) x = r.uniform(-1, 1);
   hlr_planner_params pp = p->params();
+  if (pp.count == 0) skip("the planner has no parameters (a fixed planner: nothing to differentiate)");
   // Loss = sum(w * logits) in train mode with a fixed noise seed: a smooth function of the parameters.
   auto loss = [&] {
     p->forward(rows, preds.data(), true, noise, out.data());

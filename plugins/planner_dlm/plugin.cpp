@@ -47,12 +47,6 @@ constexpr const char* kDefaults = R"({
 constexpr uint32_t kMagic = 0x4D4C4448;  // "HDLM"
 constexpr uint32_t kVersion = 1;
 
-uint64_t fnv1a(const uint8_t* p, size_t n) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ull;
-  return h;
-}
-
 class DlmPlanner final : public hilorl::sdk::Planner {
  public:
   DlmPlanner(const hilorl::sdk::Config& cfg, hilorl::sdk::Host host) : host_(host) {
@@ -175,18 +169,14 @@ class DlmPlanner final : public hilorl::sdk::Planner {
     w.put<uint64_t>(model_.param_count());
     const auto* p = reinterpret_cast<const uint8_t*>(model_.params());
     w.bytes.insert(w.bytes.end(), p, p + model_.param_count() * sizeof(double));
-    w.put(fnv1a(w.bytes.data(), w.bytes.size()));
+    w.seal();
     return w.bytes;
   }
 
   void load(const uint8_t* data, uint64_t size) override {
     const std::string what = std::string(kId) + " state";
-    if (size < 8 + sizeof(uint64_t)) throw Error(HLR_ERR_CORRUPT, what + ": truncated (" + std::to_string(size) + " bytes)");
-    uint64_t sum;
-    std::memcpy(&sum, data + size - 8, 8);
-    hilorl::sdk::Reader r(data, size - 8, what);
+    auto r = hilorl::sdk::Reader::sealed(data, size, what);
     r.expect_magic(kMagic, kVersion);
-    if (fnv1a(data, size - 8) != sum) r.fail("checksum mismatch (corrupted blob)");
     hilorl::dlm::Shape s = shape_;
     s.inputs = r.get<uint32_t>(), s.options = r.get<uint32_t>();
     const uint32_t depth = r.get<uint32_t>(), width = r.get<uint32_t>();

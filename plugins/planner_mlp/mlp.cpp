@@ -133,18 +133,14 @@ class MlpPlanner final : public hilorl::sdk::Planner {
     w.bytes.reserve(64 + net_.size() * sizeof(double));  // one allocation
     w.put(kMagic), w.put(kVersion), w.put(inputs_), w.put(options_), w.put(restarts_);
     net_.save(w);
-    w.put(nn::fnv1a(w.bytes.data(), w.bytes.size()));
+    w.seal();
     return w.bytes;
   }
 
   void load(const uint8_t* data, uint64_t size) override {
     const std::string what = std::string(kId) + " state";
-    if (size < 16) throw Error(HLR_ERR_CORRUPT, what + ": truncated (" + std::to_string(size) + " bytes)");
-    uint64_t sum;
-    std::memcpy(&sum, data + size - 8, 8);
-    hilorl::sdk::Reader r(data, size - 8, what);
+    auto r = hilorl::sdk::Reader::sealed(data, size, what);
     r.expect_magic(kMagic, kVersion);
-    if (nn::fnv1a(data, size - 8) != sum) r.fail("checksum mismatch (corrupted blob)");
     const uint32_t inputs = r.get<uint32_t>(), options = r.get<uint32_t>(), restarts = r.get<uint32_t>();
     if (inputs == 0 || options == 0) r.fail("zero inputs or options");
     if (inputs_ && (inputs != inputs_ || options != options_))

@@ -25,6 +25,8 @@ train highway_star --config "$exp/highway.json" --no-joint
 train highway_flat --config "$exp/highway.json" --flat
 # Table 2: the MLP planner
 train highway_mlp --config "$exp/highway_mlp.json"
+# The hand-written planner over the same skills (what the options can do under a known rule)
+train highway_rules --config "$exp/highway_rules.json" --pool "$work/highway" --no-joint
 # Fig. 2: the overtake automaton, over the highway skills
 train overtake --config "$exp/highway_overtake.json" --pool "$work/highway"
 "$hilorl" automaton --run "$work/overtake" --traces 5 --replay 2 > "$work/overtake_automaton.log" 2>&1

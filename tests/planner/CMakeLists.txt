@@ -9,3 +9,9 @@ target_link_libraries(test_planner_mlp PRIVATE hilorl::abi GTest::gtest_main ${C
 target_compile_definitions(test_planner_mlp PRIVATE MLP_PLUGIN="$<TARGET_FILE:hilorl_planner_mlp>")
 add_dependencies(test_planner_mlp hilorl_planner_mlp)
 gtest_discover_tests(test_planner_mlp)
+
+add_executable(test_planner_rules test_rules.cpp)
+target_link_libraries(test_planner_rules PRIVATE hilorl::abi GTest::gtest_main ${CMAKE_DL_LIBS})
+target_compile_definitions(test_planner_rules PRIVATE RULES_PLUGIN="$<TARGET_FILE:hilorl_planner_rules>")
+add_dependencies(test_planner_rules hilorl_planner_rules)
+gtest_discover_tests(test_planner_rules)

@@ -11,7 +11,8 @@ extern "C" {
 #endif
 
 /* The parameter and gradient buffers, owned by the planner; valid until destroy or load.
- * The core may write parameters (optimiser steps) and zero gradients between calls. */
+ * The core may write parameters (optimiser steps) and zero gradients between calls.
+ * A fixed (hand-written) planner reports count 0, and may leave both pointers NULL. */
 typedef struct hlr_planner_params {
   uint32_t struct_size;
   uint64_t count;

@@ -726,6 +726,15 @@ hlr_component planner_component(const char* id, const char* description, const c
 
 // Append-only byte writer and a bounds-checked reader for save blobs: a truncated blob throws
 // HLR_ERR_CORRUPT instead of reading past the end.
+// A sealed blob ends in the FNV-1a 64 checksum of everything before it (Writer::seal,
+// Reader::sealed), so a flipped byte or a cut is an error rather than a silently wrong state.
+
+inline uint64_t fnv1a(const uint8_t* p, size_t n) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ull;
+  return h;
+}
+
 class Writer {
  public:
   template <class V>
@@ -744,12 +753,24 @@ class Writer {
     put<uint64_t>(s.size());
     bytes.insert(bytes.end(), s.begin(), s.end());
   }
+  // Append the checksum; the blob is complete.
+  void seal() { put(fnv1a(bytes.data(), bytes.size())); }
   std::vector<uint8_t> bytes;
 };
 
 class Reader {
  public:
   Reader(const uint8_t* data, uint64_t size, std::string what) : p_(data), end_(data + size), what_(std::move(what)) {}
+  // A reader over a sealed blob's body. expect_magic checks the checksum after the magic and
+  // version, so a foreign blob says "bad magic" and a damaged one "checksum mismatch".
+  static Reader sealed(const uint8_t* data, uint64_t size, std::string what) {
+    if (!data || size < 8) return Reader(data, 0, std::move(what));  // expect_magic reports "truncated"
+    uint64_t sum;
+    std::memcpy(&sum, data + size - 8, 8);
+    Reader r(data, size - 8, std::move(what));
+    r.seal_ok_ = fnv1a(data, size - 8) == sum;
+    return r;
+  }
   template <class V>
   V get() {
     need(sizeof(V));
@@ -778,6 +799,7 @@ class Reader {
     if (get<uint32_t>() != magic) fail("not a blob of this component (bad magic)");
     uint32_t v = get<uint32_t>();
     if (v != version) fail("unsupported format version " + std::to_string(v) + " (expected " + std::to_string(version) + ")");
+    if (!seal_ok_) fail("checksum mismatch (the blob is truncated or corrupted)");
   }
   bool at_end() const { return p_ == end_; }
   void expect_end() {
@@ -792,6 +814,7 @@ class Reader {
   const uint8_t* p_;
   const uint8_t* end_;
   std::string what_;
+  bool seal_ok_ = true;  // false: a sealed blob whose checksum does not match
 };
 
 }  // namespace hilorl::sdk
