@@ -83,3 +83,37 @@ TEST(Blob, ReaderRejectsTruncationAndBadMagic) {
   Reader bad(w.bytes.data(), w.bytes.size(), "t");
   EXPECT_THROW(bad.expect_magic(0xBEEF, 1), Error);
 }
+
+TEST(Blob, SealedBlobRejectsEveryFlippedByteAndCut) {
+  Writer w;
+  w.put<uint32_t>(0xABCD);
+  w.put<uint32_t>(1);
+  w.put<double>(2.5);
+  w.seal();
+  ASSERT_EQ(w.bytes.size(), 4u + 4 + 8 + 8);
+  Reader ok = Reader::sealed(w.bytes.data(), w.bytes.size(), "t");
+  ok.expect_magic(0xABCD, 1);
+  EXPECT_EQ(ok.get<double>(), 2.5);
+  ok.expect_end();  // the checksum is not part of the body
+  const auto message = [](std::vector<uint8_t> b, size_t n) {
+    try {
+      Reader::sealed(b.data(), n, "t").expect_magic(0xABCD, 1);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.status, HLR_ERR_CORRUPT);
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  for (size_t i = 0; i < w.bytes.size(); ++i) {
+    std::vector<uint8_t> b = w.bytes;
+    b[i] ^= 0x01;
+    const std::string m = message(b, b.size());
+    EXPECT_NE(m, "accepted") << "byte " << i;
+    // A foreign blob names its magic; a damaged body or checksum names the checksum.
+    if (i >= 8) {
+      EXPECT_NE(m.find("checksum mismatch"), std::string::npos) << m;
+    }
+  }
+  for (size_t n = 0; n < w.bytes.size(); ++n) EXPECT_NE(message(w.bytes, n), "accepted") << "length " << n;
+  EXPECT_NE(message(w.bytes, 3).find("truncated"), std::string::npos);
+}
