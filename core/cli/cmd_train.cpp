@@ -60,6 +60,11 @@ void print_eval(const EvalReport& r, const std::string& title) {
     for (const auto& [k, v] : r.option_share) std::printf(" %s %.2f", k.c_str(), v);
     std::printf("\n");
   }
+  if (!r.terminated_in.empty()) {
+    std::printf("  terminated in: ");
+    for (const auto& [k, v] : r.terminated_in) std::printf(" %s %.3f", k.c_str(), v);
+    std::printf("  (fraction of the episodes)\n");
+  }
 }
 
 TrainSetup::TrainSetup(CLI::App* cmd) {

@@ -336,6 +336,20 @@ std::string stat_cells(const json& j, const std::string& key, const std::string&
   return "<td class=\"n\">" + fmt(mean) + "</td><td class=\"n\">" + interval + "</td>";
 }
 
+// A table of fractions per option with bars (absent or empty key: nothing).
+std::string share_table(const json& j, const char* key, const char* title, const char* what, const std::string& path) {
+  auto s = j.find(key);
+  if (s == j.end() || !s->is_object() || s->empty()) return "";
+  std::string o = std::string("<h3>") + title + " <span class=\"dim\">(" + what + ")</span></h3>\n<table class=\"share\"><tbody>\n";
+  for (const auto& [k, v] : s->items()) {
+    if (!v.is_number()) throw Error(path + ": " + key + "." + k + " is not a number");
+    double f = std::clamp(v.get<double>(), 0.0, 1.0);
+    o += "<tr><td>" + html_escape(k) + "</td><td class=\"n\">" + fmt(v.get<double>()) +
+         "</td><td class=\"barcell\"><div class=\"bar\" style=\"width:" + num(100 * f) + "%\"></div></td></tr>\n";
+  }
+  return o + "</tbody></table>\n";
+}
+
 std::string eval_section(const std::string& run_dir) {
   const std::string path = run_dir + "/eval.json";
   auto j = read_json(path);
@@ -352,17 +366,9 @@ std::string eval_section(const std::string& run_dir) {
   if (j->contains("steps_per_second"))
     o += "<tr><td>steps per second</td><td class=\"n\">" + fmt(jnum(*j, "steps_per_second", path)) + "</td><td></td></tr>\n";
   o += "</tbody></table>\n";
-  if (auto s = j->find("option_share"); s != j->end() && s->is_object() && !s->empty()) {
-    o += "<h3>Option share <span class=\"dim\">(fraction of evaluation steps each option acted)</span></h3>\n"
-         "<table class=\"share\"><tbody>\n";
-    for (const auto& [k, v] : s->items()) {
-      if (!v.is_number()) throw Error(path + ": option_share." + k + " is not a number");
-      double f = std::clamp(v.get<double>(), 0.0, 1.0);
-      o += "<tr><td>" + html_escape(k) + "</td><td class=\"n\">" + fmt(v.get<double>()) +
-           "</td><td class=\"barcell\"><div class=\"bar\" style=\"width:" + num(100 * f) + "%\"></div></td></tr>\n";
-    }
-    o += "</tbody></table>\n";
-  }
+  o += share_table(*j, "option_share", "Option share", "fraction of evaluation steps each option acted", path);
+  o += share_table(*j, "terminated_in", "Terminated in",
+                   "fraction of evaluation episodes that ended (not at the step limit) while each option acted", path);
   return o;
 }
 

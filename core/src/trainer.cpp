@@ -66,8 +66,8 @@ nlohmann::json EvalReport::to_json() const {
   nlohmann::json m = nlohmann::json::object();
   for (const auto& [k, v] : metrics) m[k] = stat_json(v);
   return {{"episodes", episodes},        {"mean_return", stat_json(ret)}, {"mean_length", stat_json(length)},
-          {"metrics", m},                {"option_share", option_share},   {"seconds", seconds},
-          {"steps_per_second", steps_per_second}};
+          {"metrics", m},                {"option_share", option_share},   {"terminated_in", terminated_in},
+          {"seconds", seconds},          {"steps_per_second", steps_per_second}};
 }
 
 // Everything the core needs to continue a run bit-for-bit (components keep their own state).
@@ -422,7 +422,7 @@ EvalReport Trainer::evaluate_flat(uint32_t episodes) {
   std::vector<double> rets, lens;
   std::vector<std::vector<double>> per(m.size());
   double t0 = now_seconds();
-  uint64_t steps = 0;
+  uint64_t steps = 0, ended = 0;
   for (uint32_t e = 0; e < episodes; ++e) {
     w.env->reset(Rng::derive(opt_.config["seed"], 999) + e, obs.data());
     double ret = 0;
@@ -432,6 +432,7 @@ EvalReport Trainer::evaluate_flat(uint32_t episodes) {
       hlr_step_result r = w.env->step(act.data(), obs.data());
       ret += r.reward;
       ++len;
+      ended += r.terminated != 0;
       if (r.terminated || r.truncated) break;
     }
     w.env->metrics(m.data());
@@ -448,6 +449,7 @@ EvalReport Trainer::evaluate_flat(uint32_t episodes) {
   rep.seconds = now_seconds() - t0;
   rep.steps_per_second = rep.seconds > 0 ? steps / rep.seconds : 0;
   rep.option_share["flat"] = 1.0;
+  rep.terminated_in["flat"] = episodes ? static_cast<double>(ended) / episodes : 0.0;
   return rep;
 }
 
@@ -463,7 +465,7 @@ EvalReport Trainer::evaluate(uint32_t episodes) {
   rep.episodes = episodes;
   std::vector<double> rets, lens;
   std::vector<std::vector<double>> per(h_->metric_names().size());
-  std::vector<double> share(h_->option_count(), 0.0);
+  std::vector<double> share(h_->option_count(), 0.0), ended(h_->option_count(), 0.0);
   uint64_t steps = 0;
   for (const auto& e : eps) {
     rets.push_back(e.ret);
@@ -471,11 +473,15 @@ EvalReport Trainer::evaluate(uint32_t episodes) {
     steps += e.length;
     for (size_t i = 0; i < per.size(); ++i) per[i].push_back(e.metrics[i]);
     for (size_t k = 0; k < share.size(); ++k) share[k] += e.option_steps[k];
+    if (e.terminated && !e.volleys.empty()) ended[e.volleys.back().option] += 1;
   }
   rep.ret = summarise(rets);
   rep.length = summarise(lens);
   for (size_t i = 0; i < per.size(); ++i) rep.metrics[h_->metric_names()[i]] = summarise(per[i]);
-  for (size_t k = 0; k < share.size(); ++k) rep.option_share[h_->option_names()[k]] = steps ? share[k] / steps : 0.0;
+  for (size_t k = 0; k < share.size(); ++k) {
+    rep.option_share[h_->option_names()[k]] = steps ? share[k] / steps : 0.0;
+    rep.terminated_in[h_->option_names()[k]] = episodes ? ended[k] / episodes : 0.0;
+  }
   rep.seconds = now_seconds() - t0;
   rep.steps_per_second = rep.seconds > 0 ? steps / rep.seconds : 0;
   return rep;

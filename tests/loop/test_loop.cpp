@@ -56,6 +56,10 @@ TEST(Loop, FullPipelineSolvesWaypoints) {
   EvalReport r = t.run();
   EXPECT_GE(r.metrics.at("success").mean, 0.95);
   EXPECT_EQ(r.episodes, 100u);
+  // waypoints terminates exactly on success (at B), so the episodes that terminated are the
+  // successes, and the option acting then is go_to_b.
+  EXPECT_NEAR(r.terminated_in.at("go_to_a") + r.terminated_in.at("go_to_b"), r.metrics.at("success").mean, 1e-12);
+  EXPECT_GE(r.terminated_in.at("go_to_b"), 0.9);
   // The run directory holds the resolved config, the metrics per epoch, the pool and the evaluation.
   for (const char* f : {"config.json", "metrics.csv", "checkpoint.bin", "eval.json", "pretrained/pool.json"})
     EXPECT_TRUE(fs::exists(o.out_dir + "/" + f)) << f;
@@ -187,6 +191,7 @@ TEST(Loop, HiLoRLStarAndFlatBaselineRun) {
   flat.flat = true;
   EvalReport r = Trainer(registry(), flat).run();
   EXPECT_EQ(r.option_share.at("flat"), 1.0);
+  EXPECT_NEAR(r.terminated_in.at("flat"), r.metrics.at("success").mean, 1e-12);
   EXPECT_NE(slurp(b + "/metrics.csv").find("\nflat,"), std::string::npos);
   fs::remove_all(a);
   fs::remove_all(b);

@@ -34,6 +34,7 @@ void write_fixture_run(const std::string& dir) {
   "mean_length": {"mean": 17.25, "ci95": [16, 18.5]},
   "metrics": {"reached_b": {"mean": 0.95, "ci95": [0.85, 1]}},
   "option_share": {"go_to_a": 0.625, "go_to_b": 0.375},
+  "terminated_in": {"go_to_a": 0.0, "go_to_b": 0.97},
   "seconds": 0.5,
   "steps_per_second": 690
 })");

@@ -80,6 +80,9 @@ TEST(Report, FixturePageHasEverySection) {
   EXPECT_NE(h.find("<td>go_to_a</td><td class=\"n\">0.625</td><td class=\"barcell\"><div class=\"bar\" style=\"width:62.5%\">"),
             std::string::npos);
   EXPECT_NE(h.find("<td>steps per second</td><td class=\"n\">690</td>"), std::string::npos);
+  EXPECT_NE(h.find("<h3>Terminated in "), std::string::npos);
+  EXPECT_NE(h.find("<td>go_to_b</td><td class=\"n\">0.97</td><td class=\"barcell\"><div class=\"bar\" style=\"width:97.0%\">"),
+            std::string::npos);
   // Automaton: inlined without its XML prolog, the conditions escaped, the tables filled.
   EXPECT_NE(h.find("fixture-q2"), std::string::npos);
   EXPECT_EQ(h.find("<?xml"), std::string::npos);

@@ -50,6 +50,9 @@ struct EvalReport {
   MetricStat ret, length;
   std::map<std::string, MetricStat> metrics;
   std::map<std::string, double> option_share;  // fraction of steps each option acted
+  // Fraction of the episodes that terminated (an MDP end, not the step limit) while each option
+  // acted: on highway, where the crashes happen; on Fetch-like tasks, which option finishes.
+  std::map<std::string, double> terminated_in;
   double seconds = 0, steps_per_second = 0;
   nlohmann::json to_json() const;
 };
