@@ -100,12 +100,7 @@ class DlmPlanner final : public hilorl::sdk::Planner {
 
   void forward(uint32_t batch, const double* preds, bool train, uint64_t noise_seed, double* logits) override {
     bound_check("forward");
-    const size_t n = static_cast<size_t>(batch) * shape_.inputs;
-    for (size_t i = 0; i < n; ++i)
-      if (!(preds[i] >= 0.0 && preds[i] <= 1.0))
-        throw Error(std::isfinite(preds[i]) ? HLR_ERR_INVALID_ARGUMENT : HLR_ERR_NUMERIC,
-                    "preds[" + std::to_string(i / shape_.inputs) + "][" + std::to_string(i % shape_.inputs) +
-                        "] = " + std::to_string(preds[i]) + " is not a truth value in [0, 1]");
+    hilorl::sdk::check_truth_values(preds, batch, shape_.inputs);
     if (train)
       model_.forward_train(batch, preds, noise_seed, hilorl::dlm::Noise{tau_, sigma_, drop_}, logits);
     else if (soft_eval_)
@@ -146,9 +141,7 @@ class DlmPlanner final : public hilorl::sdk::Planner {
 
   hilorl::sdk::Explanation explain(uint32_t option) const override {
     if (!bound_) throw Error(HLR_ERR_STATE, "explain called before bind");
-    if (option >= shape_.options)
-      throw Error(HLR_ERR_INVALID_ARGUMENT, "option " + std::to_string(option) + " out of range (" +
-                                                std::to_string(shape_.options) + " options)");
+    hilorl::sdk::check_option(option, shape_.options);
     hilorl::dlm::Explanation e = model_.explain(option, max_channels_);
     if (!e.exact)
       host_.log(HLR_LOG_WARN, kId, "explain(" + std::to_string(option) + "): the decision needs more than " +

@@ -72,19 +72,14 @@ class MlpPlanner final : public hilorl::sdk::Planner {
 
   void forward(uint32_t batch, const double* preds, bool train, uint64_t, double* logits) override {
     bound_check("forward");
-    const size_t n = static_cast<size_t>(batch) * inputs_;
-    for (size_t i = 0; i < n; ++i)
-      if (!(preds[i] >= 0.0 && preds[i] <= 1.0))
-        throw Error(std::isfinite(preds[i]) ? HLR_ERR_INVALID_ARGUMENT : HLR_ERR_NUMERIC,
-                    "preds[" + std::to_string(i / inputs_) + "][" + std::to_string(i % inputs_) + "] = " +
-                        std::to_string(preds[i]) + " is not a truth value in [0, 1]");
+    hilorl::sdk::check_truth_values(preds, batch, inputs_);
     // The sample layout (sample j at j * inputs) is nn's column-major inputs x batch.
     const double* y = net_.forward(preds, static_cast<int>(batch));
     std::copy(y, y + static_cast<size_t>(batch) * options_, logits);
     if (train) {
       // Keep the training batch: an evaluation forward in between must not change what
       // backward differentiates.
-      train_x_.assign(preds, preds + n);  // grows only: no allocation once the batch size is seen
+      train_x_.assign(preds, preds + static_cast<size_t>(batch) * inputs_);  // grows only: no allocation once the batch size is seen
       train_batch_ = batch;
       stale_ = false;
     } else if (train_batch_) {
@@ -109,9 +104,7 @@ class MlpPlanner final : public hilorl::sdk::Planner {
 
   hilorl::sdk::Explanation explain(uint32_t option) const override {
     bound_check("explain");
-    if (option >= options_)
-      throw Error(HLR_ERR_INVALID_ARGUMENT, "option " + std::to_string(option) + " out of range (" +
-                                                std::to_string(options_) + " options)");
+    hilorl::sdk::check_option(option, options_);
     // First-layer weights: out x in, column-major, so column i (input i) is contiguous.
     const int out = net_.sizes()[1];
     std::vector<double> norm(inputs_, 0.0);

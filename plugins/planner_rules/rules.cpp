@@ -190,12 +190,7 @@ class RulesPlanner final : public hilorl::sdk::Planner {
 
   void forward(uint32_t batch, const double* preds, bool, uint64_t, double* logits) override {
     bound_check("forward");
-    const size_t n = static_cast<size_t>(batch) * inputs_;
-    for (size_t i = 0; i < n; ++i)
-      if (!(preds[i] >= 0.0 && preds[i] <= 1.0))
-        throw Error(std::isfinite(preds[i]) ? HLR_ERR_INVALID_ARGUMENT : HLR_ERR_NUMERIC,
-                    "preds[" + std::to_string(i / inputs_) + "][" + std::to_string(i % inputs_) + "] = " +
-                        std::to_string(preds[i]) + " is not a truth value in [0, 1]");
+    hilorl::sdk::check_truth_values(preds, batch, inputs_);
     for (uint32_t b = 0; b < batch; ++b) {
       double* l = logits + static_cast<size_t>(b) * options_;
       std::fill(l, l + options_, 0.0);
@@ -216,9 +211,7 @@ class RulesPlanner final : public hilorl::sdk::Planner {
   // First match wins, so option o is chosen when a rule for o holds and no earlier rule does.
   hilorl::sdk::Explanation explain(uint32_t option) const override {
     bound_check("explain");
-    if (option >= options_)
-      throw Error(HLR_ERR_INVALID_ARGUMENT, "option " + std::to_string(option) + " out of range (" +
-                                                std::to_string(options_) + " options)");
+    hilorl::sdk::check_option(option, options_);
     std::set<uint32_t> focus;
     std::string formula, none_before;  // none_before: NOT (earlier rules) as a conjunction
     const auto disjoin = [&](const std::string& term) { formula += (formula.empty() ? "" : " OR ") + term; };

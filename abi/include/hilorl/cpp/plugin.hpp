@@ -264,6 +264,22 @@ struct Explanation {
   std::string formula;
 };
 
+// The argument checks every planner makes: a batch of predicates is truth values (NaN is a
+// numeric error), an option index is in range.
+inline void check_truth_values(const double* preds, uint32_t batch, uint32_t inputs) {
+  const size_t n = static_cast<size_t>(batch) * inputs;
+  for (size_t i = 0; i < n; ++i)
+    if (!(preds[i] >= 0.0 && preds[i] <= 1.0))
+      throw Error(std::isfinite(preds[i]) ? HLR_ERR_INVALID_ARGUMENT : HLR_ERR_NUMERIC,
+                  "preds[" + std::to_string(i / inputs) + "][" + std::to_string(i % inputs) + "] = " +
+                      std::to_string(preds[i]) + " is not a truth value in [0, 1]");
+}
+inline void check_option(uint32_t option, uint32_t options) {
+  if (option >= options)
+    throw Error(HLR_ERR_INVALID_ARGUMENT,
+                "option " + std::to_string(option) + " out of range (" + std::to_string(options) + " options)");
+}
+
 class Planner {
  public:
   virtual ~Planner() = default;
