@@ -94,13 +94,7 @@ class MlpPlanner final : public hilorl::sdk::Planner {
     net_.backward(dlogits, nullptr, true);
   }
 
-  hlr_planner_schedule schedule(uint32_t event, bool) override {
-    if (event == HLR_SCHEDULE_RESTART)
-      ++restarts_;
-    else if (event != HLR_SCHEDULE_EPOCH)
-      throw Error(HLR_ERR_INVALID_ARGUMENT, "unknown schedule event " + std::to_string(event));
-    return hlr_planner_schedule{sizeof(hlr_planner_schedule), 1.0, 0.0, 0.0, restarts_};
-  }
+  hlr_planner_schedule schedule(uint32_t event, bool) override { return hilorl::sdk::count_restarts(event, restarts_); }
 
   hilorl::sdk::Explanation explain(uint32_t option) const override {
     bound_check("explain");

@@ -200,13 +200,7 @@ class RulesPlanner final : public hilorl::sdk::Planner {
 
   void backward(const double*) override { bound_check("backward"); }  // nothing to differentiate
 
-  hlr_planner_schedule schedule(uint32_t event, bool) override {
-    if (event == HLR_SCHEDULE_RESTART)
-      ++restarts_;
-    else if (event != HLR_SCHEDULE_EPOCH)
-      throw Error(HLR_ERR_INVALID_ARGUMENT, "unknown schedule event " + std::to_string(event));
-    return hlr_planner_schedule{sizeof(hlr_planner_schedule), 1.0, 0.0, 0.0, restarts_};
-  }
+  hlr_planner_schedule schedule(uint32_t event, bool) override { return hilorl::sdk::count_restarts(event, restarts_); }
 
   // First match wins, so option o is chosen when a rule for o holds and no earlier rule does.
   hilorl::sdk::Explanation explain(uint32_t option) const override {

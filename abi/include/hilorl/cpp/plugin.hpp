@@ -279,6 +279,14 @@ inline void check_option(uint32_t option, uint32_t options) {
     throw Error(HLR_ERR_INVALID_ARGUMENT,
                 "option " + std::to_string(option) + " out of range (" + std::to_string(options) + " options)");
 }
+// The schedule of a planner without annealing: epochs change nothing, restarts are counted.
+inline hlr_planner_schedule count_restarts(uint32_t event, uint32_t& restarts) {
+  if (event == HLR_SCHEDULE_RESTART)
+    ++restarts;
+  else if (event != HLR_SCHEDULE_EPOCH)
+    throw Error(HLR_ERR_INVALID_ARGUMENT, "unknown schedule event " + std::to_string(event));
+  return hlr_planner_schedule{sizeof(hlr_planner_schedule), 1.0, 0.0, 0.0, restarts};
+}
 
 class Planner {
  public:
