@@ -75,7 +75,8 @@ class Parser {
 
  private:
   [[noreturn]] void fail(const std::string& what) const {
-    throw Error(HLR_ERR_INVALID_ARGUMENT, where_ + ": " + what + " at position " + std::to_string(pos_) + " in \"" + s_ + "\"");
+    const std::string quoted = s_.size() <= 120 ? s_ : s_.substr(0, 120) + "...";
+    throw Error(HLR_ERR_INVALID_ARGUMENT, where_ + ": " + what + " at position " + std::to_string(pos_) + " in \"" + quoted + "\"");
   }
   void skip() {
     while (pos_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[pos_]))) ++pos_;
@@ -103,8 +104,11 @@ class Parser {
     return v;
   }
   uint32_t parse_not() {
-    if (word("NOT")) return add(Formula::kNot, parse_not());
-    return parse_atom();
+    // Nesting (NOT chains, parentheses) recurses here, in parse_atom and in eval: bound it.
+    if (++depth_ > kMaxDepth) fail("nested deeper than " + std::to_string(kMaxDepth) + " levels");
+    const uint32_t v = word("NOT") ? add(Formula::kNot, parse_not()) : parse_atom();
+    --depth_;
+    return v;
   }
   uint32_t parse_atom() {
     skip();
@@ -131,7 +135,9 @@ class Parser {
   }
   const std::string& s_;
   std::string where_;
+  static constexpr int kMaxDepth = 200;
   size_t pos_ = 0;
+  int depth_ = 0;
   Formula f_;
 };
 

@@ -101,6 +101,21 @@ TEST(RulesPlanner, ConfigErrorsNameTheRuleAndPosition) {
   EXPECT_NE(e.find("unexpected text at position 3"), std::string::npos) << e;
   e = error_of(R"({"rules": [{"option": 0, "when": "AND p1"}]})");
   EXPECT_NE(e.find("expected p<i>"), std::string::npos) << e;
+  // Deep nesting is an error, not a stack overflow; 200 levels are fine.
+  e = error_of(R"({"rules": [{"option": 0, "when": ")" + std::string(100000, '(') + "p0" + std::string(100000, ')') + "\"}]}");
+  EXPECT_NE(e.find("nested deeper than 200 levels"), std::string::npos) << e.substr(0, 200);
+  e = error_of(R"({"rules": [{"option": 0, "when": ")" + [] {
+    std::string f;
+    for (int i = 0; i < 100000; ++i) f += "NOT ";
+    return f + "p0";
+  }() + "\"}]}");
+  EXPECT_NE(e.find("nested deeper than 200 levels"), std::string::npos) << e.substr(0, 200);
+  Planner deep(R"({"rules": [{"option": 1, "when": ")" + std::string(150, '(') + "NOT p0" + std::string(150, ')') + "\"}]}");
+  ASSERT_NE(deep.self, nullptr) << deep.error;
+  ASSERT_EQ(api()->bind(deep.self, 1, 2, 0), HLR_OK);
+  deep.options = 2;
+  EXPECT_EQ(deep.choose({0}), 1u);
+  EXPECT_EQ(deep.choose({1}), 0u);
   e = error_of(R"({"rules": [{"option": 0, "if": "p0"}]})");
   EXPECT_NE(e.find("rules[0].if"), std::string::npos) << e;
   e = error_of(R"({"rules": [{"option": -1, "when": "p0"}]})");
