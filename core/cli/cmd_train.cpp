@@ -165,7 +165,7 @@ void add_train(CLI::App& app, Context& ctx) {
   ev->add_option("--run", *run_dir, "Run directory")->required();
   ev->add_option("--episodes", *episodes, "Episodes")->capture_default_str();
   ev->add_option("--workers", *ev_workers, "Rollout worker threads");
-  ev->add_flag("--json", *ev_json, "Print JSON (episodes, mean_return, mean_length, metrics with 95 % intervals)");
+  ev->add_flag("--json", *ev_json, "Print JSON (episodes, mean_return, mean_length, metrics with 95 % intervals, option_share, terminated_in)");
   ev->callback([&ctx, run_dir, episodes, ev_json, ev_workers] {
     auto t = Trainer::open_run(ctx.registry(), *run_dir, *ev_workers);
     EvalReport r = t->evaluate(*episodes);
