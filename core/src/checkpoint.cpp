@@ -10,7 +10,7 @@
 #include <iterator>
 
 #include "hilorl/core/error.hpp"
-#include "hilorl/nn/nn.hpp"
+#include "hilorl/cpp/plugin.hpp"  // sdk::fnv1a
 
 namespace hilorl {
 
@@ -70,7 +70,7 @@ std::vector<uint8_t> seal_checkpoint(const std::vector<uint8_t>& payload) {
   uint64_t n = payload.size();
   std::memcpy(out.data() + 12, &n, 8);
   if (n) std::memcpy(out.data() + kHeader, payload.data(), n);
-  uint64_t sum = nn::fnv1a(payload.data(), payload.size());
+  uint64_t sum = hilorl::sdk::fnv1a(payload.data(), payload.size());
   std::memcpy(out.data() + kHeader + n, &sum, 8);
   return out;
 }
@@ -90,7 +90,7 @@ std::vector<uint8_t> open_checkpoint(const std::vector<uint8_t>& file, const std
                 std::to_string(file.size() - kHeader - kTrailer) + ")");
   uint64_t sum;
   std::memcpy(&sum, file.data() + kHeader + n, 8);
-  if (sum != nn::fnv1a(file.data() + kHeader, n)) throw Error(path + ": checkpoint is corrupted (checksum mismatch)");
+  if (sum != hilorl::sdk::fnv1a(file.data() + kHeader, n)) throw Error(path + ": checkpoint is corrupted (checksum mismatch)");
   return std::vector<uint8_t>(file.begin() + kHeader, file.begin() + kHeader + n);
 }
 

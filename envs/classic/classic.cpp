@@ -21,7 +21,7 @@ std::vector<uint8_t> pack(uint32_t tag, const double (&v)[N]) {
   std::vector<uint8_t> b(4 + sizeof(v) + 8);
   std::memcpy(b.data(), &tag, 4);
   std::memcpy(b.data() + 4, v, sizeof(v));
-  const uint64_t h = nn::fnv1a(b.data(), 4 + sizeof(v));
+  const uint64_t h = sdk::fnv1a(b.data(), 4 + sizeof(v));
   std::memcpy(b.data() + 4 + sizeof(v), &h, 8);
   return b;
 }
@@ -35,7 +35,7 @@ void unpack(uint32_t tag, double (&v)[N], const uint8_t* data, uint64_t size, co
   std::memcpy(&t, data, 4);
   std::memcpy(&h, data + 4 + sizeof(v), 8);
   if (t != tag) throw Error(HLR_ERR_CORRUPT, std::string(who) + ": not a state blob of this environment");
-  if (h != nn::fnv1a(data, 4 + sizeof(v))) throw Error(HLR_ERR_CORRUPT, std::string(who) + ": state blob checksum mismatch");
+  if (h != sdk::fnv1a(data, 4 + sizeof(v))) throw Error(HLR_ERR_CORRUPT, std::string(who) + ": state blob checksum mismatch");
   double tmp[N];
   std::memcpy(tmp, data + 4, sizeof(v));
   for (double x : tmp)

@@ -32,7 +32,7 @@ constexpr const char* kDefaults = R"({"rules": [], "default": 0, "logit": 20.0})
 constexpr uint32_t kMagic = 0x4C555248;  // "HRUL"
 constexpr uint32_t kVersion = 1;
 
-// A formula compiled to nodes; node 0 is the root.
+// A formula compiled to nodes; children come before their parent.
 struct Formula {
   enum Op : uint8_t { kVar, kConst, kNot, kAnd, kOr };
   struct Node {
@@ -40,9 +40,11 @@ struct Formula {
     uint32_t a = 0, b = 0;  // children (kNot: a; kAnd / kOr: a, b); kVar: a = input; kConst: a = value
   };
   std::vector<Node> nodes;
+  uint32_t root = 0;
   std::string text;
 
-  bool eval(const double* x, uint32_t n = 0) const {
+  bool eval(const double* x) const { return eval(x, root); }
+  bool eval(const double* x, uint32_t n) const {
     const Node& q = nodes[n];
     switch (q.op) {
       case kVar: return x[q.a] > 0.5;
@@ -65,9 +67,7 @@ class Parser {
   Parser(const std::string& text, std::string where) : s_(text), where_(std::move(where)) {}
   Formula parse() {
     f_.text = s_;
-    f_.nodes.push_back({});  // the root's slot
-    const uint32_t root = parse_or();
-    f_.nodes[0] = f_.nodes[root];
+    f_.root = parse_or();
     skip();
     if (pos_ != s_.size()) fail("unexpected text");
     return f_;

@@ -423,7 +423,7 @@ std::vector<uint8_t> Ddpg::save(uint32_t flags) const {
   const Replay& R = replay_;
   w.bytes.reserve(64 * 1024 + ((flags & HLR_POLICY_SAVE_REPLAY) ? R.size * (2 * obs_dim_ + act_dim_ + 2) * 4 : 0));
   write_state(w, flags);
-  w.put<uint64_t>(nn::fnv1a(w.bytes.data(), w.bytes.size()));
+  w.seal();
   return std::move(w.bytes);
 }
 
@@ -436,7 +436,7 @@ void Ddpg::load(const uint8_t* data, uint64_t size) {
   if (magic != kMagic) throw Error(HLR_ERR_CORRUPT, what + ": not a policy.ddpg blob (bad magic)");
   uint64_t stored;
   std::memcpy(&stored, data + size - 8, 8);
-  if (stored != nn::fnv1a(data, size - 8))
+  if (stored != sdk::fnv1a(data, size - 8))
     throw Error(HLR_ERR_CORRUPT, what + ": checksum mismatch (the blob is truncated or corrupted)");
 
   sdk::Reader r(data, size - 8, what);

@@ -488,11 +488,6 @@ void polyak(S* target, const S* source, size_t n, S tau) {
   t = (S(1) - tau) * t + tau * s;
 }
 
-uint64_t fnv1a(const uint8_t* data, size_t n, uint64_t h) {
-  for (size_t i = 0; i < n; ++i) h = (h ^ data[i]) * 0x100000001b3ull;
-  return h;
-}
-
 template class Mlp<float>;
 template class Mlp<double>;
 template class Adam<float>;

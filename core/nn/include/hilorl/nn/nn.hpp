@@ -197,9 +197,6 @@ class RunningNorm {
 template <class S>
 void polyak(S* target, const S* source, size_t n, S tau);
 
-// FNV-1a 64 over bytes, for save-blob checksums.
-uint64_t fnv1a(const uint8_t* data, size_t n, uint64_t h = 0xcbf29ce484222325ull);
-
 extern template class Mlp<float>;
 extern template class Mlp<double>;
 extern template class Adam<float>;
