@@ -430,16 +430,7 @@ std::vector<uint8_t> Ddpg::save(uint32_t flags) const {
 void Ddpg::load(const uint8_t* data, uint64_t size) {
   require_bound("load");
   const std::string what = std::string(kId) + " state";
-  if (!data || size < 16) throw Error(HLR_ERR_CORRUPT, what + ": blob is empty or truncated (" + std::to_string(size) + " bytes)");
-  uint32_t magic;
-  std::memcpy(&magic, data, 4);
-  if (magic != kMagic) throw Error(HLR_ERR_CORRUPT, what + ": not a policy.ddpg blob (bad magic)");
-  uint64_t stored;
-  std::memcpy(&stored, data + size - 8, 8);
-  if (stored != sdk::fnv1a(data, size - 8))
-    throw Error(HLR_ERR_CORRUPT, what + ": checksum mismatch (the blob is truncated or corrupted)");
-
-  sdk::Reader r(data, size - 8, what);
+  auto r = sdk::Reader::sealed(data, size, what);
   r.expect_magic(kMagic, kVersion);
   const uint32_t has_replay = r.get<uint32_t>();
   if (has_replay > 1) r.fail("bad replay flag");

@@ -109,11 +109,15 @@ TEST(Blob, SealedBlobRejectsEveryFlippedByteAndCut) {
     b[i] ^= 0x01;
     const std::string m = message(b, b.size());
     EXPECT_NE(m, "accepted") << "byte " << i;
-    // A foreign blob names its magic; a damaged body or checksum names the checksum.
-    if (i >= 8) {
+    // A foreign blob names its magic; a damaged version, body or checksum names the checksum.
+    if (i >= 4) {
       EXPECT_NE(m.find("checksum mismatch"), std::string::npos) << m;
     }
   }
   for (size_t n = 0; n < w.bytes.size(); ++n) EXPECT_NE(message(w.bytes, n), "accepted") << "length " << n;
   EXPECT_NE(message(w.bytes, 3).find("truncated"), std::string::npos);
+  // An intact blob of another format version says so.
+  Writer v2;
+  v2.put<uint32_t>(0xABCD), v2.put<uint32_t>(2), v2.seal();
+  EXPECT_NE(message(v2.bytes, v2.bytes.size()).find("unsupported format version 2"), std::string::npos);
 }

@@ -786,7 +786,8 @@ class Reader {
  public:
   Reader(const uint8_t* data, uint64_t size, std::string what) : p_(data), end_(data + size), what_(std::move(what)) {}
   // A reader over a sealed blob's body. expect_magic checks the checksum after the magic and
-  // version, so a foreign blob says "bad magic" and a damaged one "checksum mismatch".
+  // before the version: a foreign blob says "bad magic", a damaged one (its version field too)
+  // "checksum mismatch", an intact one of another format version says so.
   static Reader sealed(const uint8_t* data, uint64_t size, std::string what) {
     if (!data || size < 8) return Reader(data, 0, std::move(what));  // expect_magic reports "truncated"
     uint64_t sum;
@@ -822,8 +823,8 @@ class Reader {
   void expect_magic(uint32_t magic, uint32_t version) {
     if (get<uint32_t>() != magic) fail("not a blob of this component (bad magic)");
     uint32_t v = get<uint32_t>();
-    if (v != version) fail("unsupported format version " + std::to_string(v) + " (expected " + std::to_string(version) + ")");
     if (!seal_ok_) fail("checksum mismatch (the blob is truncated or corrupted)");
+    if (v != version) fail("unsupported format version " + std::to_string(v) + " (expected " + std::to_string(version) + ")");
   }
   bool at_end() const { return p_ == end_; }
   void expect_end() {
