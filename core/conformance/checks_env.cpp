@@ -134,7 +134,7 @@ void check_spec(Context& ctx) {
   if (s.success_metric != UINT32_MAX && s.success_metric >= s.metric_count)
     p.push_back("success_metric " + std::to_string(s.success_metric) + " >= metric_count " + std::to_string(s.metric_count));
   if (s.skill_count && !s.skills) p.push_back("skill_count > 0 but skills is NULL");
-  if (s.flags & ~(HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER)) p.push_back("unknown flag bits " + std::to_string(s.flags));
+  if (s.flags & ~(HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | HLR_ENV_HAS_INITIATION)) p.push_back("unknown flag bits " + std::to_string(s.flags));
   if (s.default_predicates_json) {
     try {
       if (!nlohmann::json::parse(s.default_predicates_json).is_object()) p.push_back("default_predicates_json is not an object");
@@ -369,6 +369,46 @@ void check_skills(Context& ctx) {
   expect(st != HLR_OK, "skill_status with an out-of-range skill returned HLR_OK");
 }
 
+void check_initiation(Context& ctx) {
+  auto env = make_env(ctx), twin = make_env(ctx);  // the wrapper rejects the flag without the function
+  const hlr_env_spec& s = env->spec();
+  if (!env->has_initiation()) skip("the environment declares no initiation sets (every skill is available everywhere)");
+  std::vector<double> obs(env->obs_dim()), o2(env->obs_dim()), act(env->act_dim());
+  std::vector<uint32_t> a(s.skill_count), b(s.skill_count);
+  std::vector<uint32_t> seen(s.skill_count, 0);
+  Rng r = ctx.rng("env.initiation");
+  const uint32_t episodes = 3, n = std::min<uint32_t>(ctx.opt.max_steps, 60);
+  for (uint32_t e = 0; e < episodes; ++e) {
+    const uint64_t seed = r.next() % 1000000;
+    env->reset(seed, obs.data());
+    twin->reset(seed, o2.data());
+    for (uint32_t t = 0; t <= n; ++t) {
+      const std::string at = "episode " + std::to_string(e) + ", step " + std::to_string(t) + ctx.seed_note();
+      std::fill(a.begin(), a.end(), 7u);
+      hlr_status st = env->api()->skill_available(env->self(), a.data());
+      expect(st == HLR_OK, "skill_available failed with " + status_text(st) + err_of(*env) + " at " + at);
+      twin->api()->skill_available(twin->self(), b.data());
+      uint32_t any = 0;
+      for (uint32_t k = 0; k < s.skill_count; ++k) {
+        expect(a[k] <= 1, "skill_available wrote " + std::to_string(a[k]) + " for skill " + std::to_string(k) + " (expected 0 or 1) at " + at);
+        any += a[k];
+        seen[k] += a[k];
+      }
+      expect(any > 0, "no skill is available at " + at + " (initiation sets must cover every state)");
+      expect(a == b, "two instances with the same seed and actions disagree on skill_available at " + at);
+      if (t == n) break;
+      sample_box(r, s.action, act.data());
+      hlr_step_result x = env->step(act.data(), obs.data());
+      twin->step(act.data(), o2.data());
+      if (x.terminated || x.truncated) break;
+    }
+  }
+  std::string never;
+  for (uint32_t k = 0; k < s.skill_count; ++k)
+    if (!seen[k]) never += std::string(s.skills[k].name) + ", ";
+  if (!never.empty()) warn("never available on these random episodes: " + never.substr(0, never.size() - 2));
+}
+
 std::vector<uint8_t> save_blob(Env& e, const std::string& what) {
   uint64_t size = 0;
   hlr_status st = e.api()->save_state(e.self(), nullptr, 0, &size);
@@ -546,6 +586,7 @@ void add_env_checks(std::vector<Check>& out) {
   out.push_back({"env.episode", E, "step before reset / after the end is HLR_ERR_STATE; truncated exactly at max_episode_steps", check_episode});
   out.push_back({"env.actions", E, "actions at/beyond the bounds act as clipped; NaN/Inf give HLR_ERR_NUMERIC and change nothing", check_actions});
   out.push_back({"env.skills", E, "skills named uniquely; skill_reset/skill_status seeded, finite, consistent; bad indices are errors", check_skills});
+  out.push_back({"env.initiation", E, "skill_available (if declared): 0/1 per skill, at least one available, seeded and consistent", check_initiation});
   out.push_back({"env.save_restore", E, "save/restore round trip: same future, byte-identical re-save; empty/truncated blobs rejected", check_save_restore});
   out.push_back({"env.isolation", E, "interleaved instances behave as if alone (no shared state)", check_isolation});
   out.push_back({"env.threads", E, "two instances on two threads give the same episodes as alone", check_threads});

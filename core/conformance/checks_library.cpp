@@ -2,6 +2,7 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <cstddef>
 #include <cstring>
 #include <set>
 
@@ -78,7 +79,7 @@ ApiShape api_shape(const hlr_component& c) {
   switch (c.kind) {
     case HLR_KIND_ENV: {
       auto* a = static_cast<const hlr_env_api*>(c.api);
-      s.size = sizeof(hlr_env_api);
+      s.size = offsetof(hlr_env_api, skill_available);  // ABI 1.0's table; skill_available came in 1.1
       if (a->struct_size < s.size) break;
       add("destroy", (void*)a->destroy), add("last_error", (void*)a->last_error), add("get_spec", (void*)a->get_spec);
       add("reset", (void*)a->reset), add("step", (void*)a->step), add("metrics", (void*)a->metrics);

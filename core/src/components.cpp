@@ -1,5 +1,7 @@
 #include "hilorl/core/components.hpp"
 
+#include <algorithm>
+#include <cstddef>
 #include <cstring>
 
 #include "hilorl/cpp/plugin.hpp"
@@ -50,6 +52,25 @@ Environment::Environment(const ComponentRecord& rec, const std::string& config_j
   check(api_->get_spec(self_, &spec_), "get_spec");
   if (spec_.observation.dim == 0 || spec_.action.dim == 0)
     throw Error(id_ + ": observation and action spaces must not be empty");
+  if (has_initiation()) {
+    const bool present = api_->struct_size >= offsetof(hlr_env_api, skill_available) + sizeof(api_->skill_available) &&
+                         api_->skill_available != nullptr;
+    if (!present) throw Error(id_ + ": declares HLR_ENV_HAS_INITIATION but has no skill_available (built for ABI 1.0?)");
+  }
+}
+
+void Environment::skill_available(uint32_t* out) {
+  if (!has_initiation()) {
+    std::fill(out, out + spec_.skill_count, 1u);
+    return;
+  }
+  check(api_->skill_available(self_, out), "skill_available");
+  bool any = false;
+  for (uint32_t k = 0; k < spec_.skill_count; ++k) {
+    if (out[k] > 1) throw Error(id_ + ": skill_available wrote " + std::to_string(out[k]) + " for skill " + std::to_string(k) + " (expected 0 or 1)");
+    any = any || out[k];
+  }
+  if (!any) throw Error(id_ + ": skill_available: no skill may start in this state");
 }
 
 std::vector<std::string> Environment::metric_names() const {

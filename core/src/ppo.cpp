@@ -26,12 +26,13 @@ PpoStats ppo_update(Hierarchy& h, const std::vector<Episode>& episodes, const Pp
 
   // 1. Flatten the volleys; values of every decision state and of each truncated episode's end.
   std::vector<double> P, final_P;
-  std::vector<uint32_t> option, episode_end;  // episode_end[e] = index one past episode e's last volley
+  std::vector<uint32_t> option, available, episode_end;  // episode_end[e] = index one past episode e's last volley
   std::vector<double> old_logp, reward;
   for (const auto& ep : episodes) {
     for (const auto& v : ep.volleys) {
       P.insert(P.end(), v.preds.begin(), v.preds.end());
       option.push_back(v.option);
+      available.insert(available.end(), v.available.begin(), v.available.end());
       old_logp.push_back(v.logp);
       reward.push_back(v.reward);
     }
@@ -87,6 +88,7 @@ PpoStats ppo_update(Hierarchy& h, const std::vector<Episode>& episodes, const Pp
         const uint32_t i = order[s + k], a = option[i];
         double* z = &logits[size_t(k) * no];
         double* dz = &dlogits[size_t(k) * no];
+        mask_unavailable(z, &available[size_t(i) * no], no);  // the choice was among these
         softmax(z, no);  // z now holds probabilities
         double logp = std::log(std::max(z[a], 1e-300)), H = 0;
         for (uint32_t c = 0; c < no; ++c) H -= z[c] > 0 ? z[c] * std::log(z[c]) : 0.0;

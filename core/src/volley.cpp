@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <thread>
 
 #include "hilorl/core/rng.hpp"
@@ -13,6 +14,11 @@ double softmax(double* x, uint32_t n) {
   for (uint32_t i = 0; i < n; ++i) sum += (x[i] = std::exp(x[i] - mx));
   for (uint32_t i = 0; i < n; ++i) x[i] /= sum;
   return mx + std::log(sum);
+}
+
+void mask_unavailable(double* logits, const uint32_t* available, uint32_t n) {
+  for (uint32_t c = 0; c < n; ++c)
+    if (!available[c]) logits[c] = -std::numeric_limits<double>::infinity();
 }
 
 namespace {
@@ -27,6 +33,7 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
   const bool train_planner = mode != VolleyMode::evaluate, joint = mode == VolleyMode::joint;
   Rng rng(Rng::derive(seed, 7));
   std::vector<double> obs(od), next(od), act(ad), preds(np), next_preds(np), probs(no);
+  std::vector<uint32_t> available(no);
   Episode ep;
   ep.option_steps.assign(no, 0);
   w.env->reset(seed, obs.data());
@@ -34,11 +41,12 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
   w.predicates(obs.data(), preds.data());
   bool done = false;
   uint64_t decision = 0;
-  // The planner's choice at P0: sampled from the training model, or argmax of the evaluation model.
+  // The planner's choice at P0 among the available options (`available`, for the current
+  // state): sampled from the training model, or argmax of the evaluation model.
   auto choose = [&](const double* P, double* logp) {
     w.planner->forward(1, P, train_planner, Rng::derive(seed, 1000 + decision++), probs.data());
-    double lse = softmax(probs.data(), no);
-    (void)lse;
+    mask_unavailable(probs.data(), available.data(), no);
+    softmax(probs.data(), no);
     uint32_t c = 0;
     if (train_planner) {
       double u = rng.uniform(), acc = 0;
@@ -53,6 +61,8 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
   while (!done) {
     Volley v;
     v.preds = preds;
+    w.env->skill_available(available.data());
+    v.available = available;
     v.option = choose(preds.data(), &v.logp);
     if (hooks && hooks->decide) v.option = hooks->decide(preds.data(), v.option);
     Policy& option = *w.options[v.option];
@@ -73,6 +83,7 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
         // Eq. (4): reward the option for reaching a state where the planner moves on and the
         // value has risen (its sub-task is done).
         double w_next = critic_value(h, next_preds.data());
+        w.env->skill_available(available.data());
         uint32_t next_choice = choose(next_preds.data(), nullptr);
         double R = r.reward + (next_choice != v.option && w_next > w_prev ? p.alpha : 0.0);
         if (p.skill_reward) {

@@ -26,7 +26,8 @@ constexpr const char* kDefaults = R"({
   "speed": 0.1,
   "radius": 0.15,
   "max_steps": 60,
-  "min_separation": 0.6
+  "min_separation": 0.6,
+  "initiation": false
 })";
 
 using Rng = hilorl::sdk::Rng;
@@ -38,7 +39,8 @@ class Waypoints final : public Env {
         speed_(cfg.get<double>("speed")),
         radius_(cfg.get<double>("radius")),
         max_steps_(cfg.get<uint32_t>("max_steps")),
-        min_sep_(cfg.get<double>("min_separation")) {
+        min_sep_(cfg.get<double>("min_separation")),
+        initiation_(cfg.get<bool>("initiation")) {
     require(speed_ > 0 && speed_ <= 1, HLR_ERR_INVALID_ARGUMENT, "env.waypoints.speed must be in (0, 1]");
     require(radius_ > 0 && radius_ < 0.5, HLR_ERR_INVALID_ARGUMENT, "env.waypoints.radius must be in (0, 0.5)");
     require(max_steps_ > 0, HLR_ERR_INVALID_ARGUMENT, "env.waypoints.max_steps must be > 0");
@@ -68,7 +70,7 @@ class Waypoints final : public Env {
     s.observation = Box(lo, hi, names);
     s.action = Box({-1, -1}, {1, 1}, {"vx", "vy"});
     s.max_episode_steps = max_steps_;
-    s.flags = HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER;
+    s.flags = HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | (initiation_ ? HLR_ENV_HAS_INITIATION : 0u);
     s.metric_names = {"success", "visited_a", "has_key", "steps"};
     s.success_metric = "success";
     if (key_) s.skills.push_back({"go_to_k", "Move to the key K."});
@@ -94,6 +96,15 @@ class Waypoints final : public Env {
     if (key_ && target >= 0) has_key_ = true;
     if (target == 1) visited_a_ = true;
     write_obs(obs);
+  }
+
+  // With "initiation": each skill may start only in its stage (the key first, then A, then B).
+  void skill_available(bool* out) const override {
+    const uint32_t n = static_cast<uint32_t>(n_wp_);
+    for (uint32_t k = 0; k < n; ++k) {
+      const int w = skill_target(k);
+      out[k] = w < 0 ? !has_key_ : w == 0 ? (!key_ || has_key_) && !visited_a_ : visited_a_;
+    }
   }
 
   StepResult step(const double* a, double* obs) override {
@@ -219,6 +230,7 @@ class Waypoints final : public Env {
   double speed_, radius_;
   uint32_t max_steps_;
   double min_sep_;
+  bool initiation_;
   int n_wp_;
   std::array<double, 2> p_{}, prev_{};
   std::array<std::array<double, 2>, 3> wp_{};

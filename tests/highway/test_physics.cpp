@@ -155,6 +155,54 @@ TEST(Mobil, RejectsWithoutAnAccelerationGain) {
   EXPECT_FALSE(r.sim.mobil(me, 0));
 }
 
+TEST(Initiation, MergesNeedTheirLaneAndASafeGap) {
+  auto place_ego = [](Road& r, int lane) {
+    Vehicle& e = r.sim.vehicles()[0];
+    e.x = 0, e.y = lane * r.sim.config().lane_width, e.speed = 25, e.heading = 0;
+  };
+  {
+    Road r(empty_road(3));
+    place_ego(r, 1);
+    r.sim.refresh();
+    for (uint32_t k = 0; k < kSkillCount; ++k) EXPECT_TRUE(r.sim.skill_available(k)) << skill_name(k);
+  }
+  {
+    Road r(empty_road(3));
+    place_ego(r, 0);  // leftmost lane: nowhere to merge left
+    r.sim.refresh();
+    EXPECT_FALSE(r.sim.skill_available(kMergeLeft));
+    EXPECT_TRUE(r.sim.skill_available(kMergeRight));
+  }
+  {
+    Road r(empty_road(3));
+    place_ego(r, 1);
+    r.add(0, -8, 30, 30);  // faster car close behind on the left: it would brake 3 (d* / 8)^2 >> 2
+    r.add(2, 6, 25, 25);   // a car beside us on the right: we would brake hard behind it
+    r.sim.refresh();
+    EXPECT_TRUE(r.sim.skill_available(kAccelerate));
+    EXPECT_TRUE(r.sim.skill_available(kDecelerate));
+    EXPECT_FALSE(r.sim.skill_available(kMergeLeft));
+    EXPECT_FALSE(r.sim.skill_available(kMergeRight));
+  }
+  {
+    Road r(empty_road(3));
+    place_ego(r, 1);
+    // Slower car 60 m behind on the left: d* = 10 + 1.5 22 + 22 (22 - 25) / (2 sqrt 15) = 34.5 m,
+    // braking 3 (34.5 / 60)^2 = 0.99 < 2. A car 80 m ahead on the right: d* = 47.5 m for us,
+    // 3 (47.5 / 80)^2 = 1.06 < 2.
+    r.add(0, -60, 22, 22);
+    r.add(2, 80, 25, 25);
+    r.sim.refresh();
+    EXPECT_TRUE(r.sim.skill_available(kMergeLeft));
+    EXPECT_TRUE(r.sim.skill_available(kMergeRight));
+    // Far above the speed limit on an empty lane is no reason to stay out of it.
+    r.sim.vehicles()[0].speed = 38;
+    r.sim.vehicles().resize(1);
+    r.sim.refresh();
+    EXPECT_TRUE(r.sim.skill_available(kMergeLeft));
+  }
+}
+
 TEST(Mobil, LaneChangeHappensAndEndsOnTheNewLane) {
   Road r(empty_road(2));
   r.park_ego(-1000, 1);

@@ -79,7 +79,7 @@ TEST(Plugin, LoadsAndDescribesItself) {
   EXPECT_STREQ(s.observation.names[26], "l1");
   EXPECT_EQ(s.action.dim, 2u);
   EXPECT_EQ(s.max_episode_steps, 100u);
-  EXPECT_EQ(s.flags, HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER);
+  EXPECT_EQ(s.flags, HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | HLR_ENV_HAS_INITIATION);
   const char* metrics[] = {"crashed", "speed", "forward_speed", "lane", "target_lane", "success", "distance"};
   ASSERT_EQ(s.metric_count, 7u);
   for (uint32_t i = 0; i < 7; ++i) EXPECT_STREQ(s.metric_names[i], metrics[i]);
@@ -226,7 +226,20 @@ TEST(Plugin, SkillsThroughTheAbi) {
     EXPECT_LE(done, 1u);
   }
   EXPECT_EQ(env.api->skill_reset(env.self, 4, 3, o.data()), HLR_ERR_INVALID_ARGUMENT);
+  // Initiation sets: declared, and the lane keepers may always start.
+  EXPECT_TRUE(env.spec().flags & HLR_ENV_HAS_INITIATION);
+  ASSERT_EQ(env.api->reset(env.self, 5, o.data()), HLR_OK);
+  uint32_t available[4] = {7, 7, 7, 7};
+  ASSERT_EQ(env.api->skill_available(env.self, available), HLR_OK) << env.api->last_error(env.self);
+  EXPECT_EQ(available[0], 1u);
+  EXPECT_EQ(available[1], 1u);
+  for (uint32_t a : available) EXPECT_LE(a, 1u);
+  EXPECT_EQ(env.api->skill_available(env.self, nullptr), HLR_ERR_INVALID_ARGUMENT);
   Env one(R"({"lanes_count": 1})");
   ASSERT_EQ(one.status, HLR_OK) << one.error;
   EXPECT_EQ(one.spec().skill_count, 2u);  // no lane to merge into
+  ASSERT_EQ(one.api->reset(one.self, 5, o.data()), HLR_OK);
+  uint32_t keepers[2] = {0, 0};
+  ASSERT_EQ(one.api->skill_available(one.self, keepers), HLR_OK);
+  EXPECT_EQ(keepers[0] + keepers[1], 2u);
 }

@@ -8,6 +8,7 @@
 #include "hilorl/core/checkpoint.hpp"
 #include "hilorl/core/run_config.hpp"
 #include "hilorl/core/trainer.hpp"
+#include "hilorl/core/volley.hpp"
 
 using namespace hilorl;
 namespace fs = std::filesystem;
@@ -239,4 +240,38 @@ TEST(Loop, APoolRunIsTheSameRunAsPreTrainingInProcess) {
     EXPECT_EQ(full.length.mean, pooled.length.mean) << reset;
     for (const auto& d : {a, p, b}) fs::remove_all(d);
   }
+}
+
+// Initiation sets (env.h skill_available): the planner chooses among the options that may start.
+// In waypoints with "initiation", go_to_a may start only before A and go_to_b only after it, so
+// every decision is forced: each volley's option is available, its log-probability is 0, and the
+// pipeline (PPO on those decisions, joint training) still solves the task.
+TEST(Loop, DecisionsAreTakenAmongTheAvailableOptions) {
+  TrainOptions o;
+  o.config = resolve_run_config("env.waypoints", "", {"seed=0", "env.config.initiation=true"});
+  o.out_dir = tmpdir("initiation");
+  Trainer t(registry(), o);
+  EvalReport r = t.run();
+  EXPECT_GE(r.metrics.at("success").mean, 0.95);
+  Hierarchy& h = t.hierarchy();
+  ASSERT_TRUE(h.master().env->has_initiation());
+  VolleyParams p;
+  p.volley = o.config["volley"];
+  uint32_t before_a = 0, after_a = 0;
+  for (VolleyMode mode : {VolleyMode::collect, VolleyMode::evaluate}) {
+    for (const Episode& ep : run_volley_episodes(h, 500, 20, mode, p)) {
+      ASSERT_FALSE(ep.volleys.empty());
+      EXPECT_EQ(ep.volleys.front().available, (std::vector<uint32_t>{1, 0}));  // A not yet visited
+      for (const Volley& v : ep.volleys) {
+        ASSERT_EQ(v.available.size(), 2u);
+        EXPECT_EQ(v.available[v.option], 1u);
+        EXPECT_EQ(v.available[0] + v.available[1], 1u);
+        EXPECT_EQ(v.logp, 0.0);  // the only available option has probability 1
+        (v.available[0] ? before_a : after_a) += 1;
+      }
+    }
+  }
+  EXPECT_GT(before_a, 0u);
+  EXPECT_GT(after_a, 0u);
+  fs::remove_all(o.out_dir);
 }

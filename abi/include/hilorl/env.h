@@ -12,6 +12,7 @@ extern "C" {
 /* Capability flags in hlr_env_spec.flags. */
 #define HLR_ENV_CAN_SAVE 1u   /* save_state / restore_state work */
 #define HLR_ENV_CAN_RENDER 2u /* render_svg works */
+#define HLR_ENV_HAS_INITIATION 4u /* skill_available declares where each skill may start (ABI 1.1) */
 
 /* A skill: one low-level option's training task (shaped reward, done test, start states). */
 typedef struct hlr_skill_info {
@@ -73,6 +74,11 @@ typedef struct hlr_env_api {
   hlr_status (*restore_state)(void* self, const uint8_t* buffer, uint64_t size);
   /* Optional (HLR_ENV_CAN_RENDER): the current frame as an SVG document (two-call idiom). */
   hlr_status (*render_svg)(void* self, char* buffer, uint64_t capacity, uint64_t* size);
+  /* Optional (HLR_ENV_HAS_INITIATION; ABI 1.1, read only when struct_size covers it): the skills'
+   * initiation sets in the current state (the options framework's I). Writes skill_count entries,
+   * 1 = the skill may start now, 0 = not; at least one is 1. The planner's decision is taken
+   * among the available skills only. Without the flag every skill is available everywhere. */
+  hlr_status (*skill_available)(void* self, uint32_t* available);
 } hlr_env_api;
 
 #ifdef __cplusplus

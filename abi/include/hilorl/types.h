@@ -23,7 +23,7 @@ extern "C" {
 #endif
 
 #define HLR_ABI_VERSION_MAJOR 1u
-#define HLR_ABI_VERSION_MINOR 0u
+#define HLR_ABI_VERSION_MINOR 1u
 #define HLR_ABI_VERSION_PATCH 0u
 
 typedef struct hlr_version {

@@ -112,6 +112,10 @@ class Sim {
   void observe(double* out) const;  // kObsDim values
   void metrics(double* out) const;  // kMetricCount values
   void skill_status(uint32_t skill, double* reward, bool* done) const;
+  // The skill's initiation set: may it start now? The lane keepers always; a merge when its lane
+  // exists and entering it is safe by MOBIL's criterion (neither the new follower nor the ego
+  // brakes harder than the traffic's lane changes allow).
+  bool skill_available(uint32_t skill) const;
   std::vector<std::string> feature_names() const;
   void feature_bounds(std::vector<double>& low, std::vector<double>& high) const;
   std::string default_predicates_json() const;

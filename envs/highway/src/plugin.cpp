@@ -140,10 +140,9 @@ class HighwayEnv : public sdk::Env {
     s.observation = sdk::Box(lo, hi, sim_.feature_names());
     s.action = sdk::Box({-1, -1}, {1, 1}, {"acceleration", "steering"});
     s.max_episode_steps = sim_.config().max_episode_steps();
-    s.flags = HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER;
+    s.flags = HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | HLR_ENV_HAS_INITIATION;
     for (uint32_t m = 0; m < highway::kMetricCount; ++m) s.metric_names.emplace_back(highway::metric_name(m));
-    const uint32_t skills = sim_.config().lanes_count >= 2 ? highway::kSkillCount : 2;  // no merges on one lane
-    for (uint32_t k = 0; k < skills; ++k)
+    for (uint32_t k = 0; k < skill_count(); ++k)
       s.skills.push_back({highway::skill_name(k), highway::skill_description(k)});
     s.default_predicates_json = sim_.default_predicates_json();
     s.success_metric = "success";
@@ -175,6 +174,9 @@ class HighwayEnv : public sdk::Env {
     sim_.skill_status(skill, reward, &d);
     *done = d ? 1u : 0u;
   }
+  void skill_available(bool* out) const override {
+    for (uint32_t k = 0; k < skill_count(); ++k) out[k] = sim_.skill_available(k);
+  }
   std::vector<uint8_t> save_state() const override { return sim_.save(); }
   void restore_state(const uint8_t* data, uint64_t size) override {
     try {
@@ -186,6 +188,7 @@ class HighwayEnv : public sdk::Env {
   std::string render_svg() const override { return sim_.render_svg(); }
 
  private:
+  uint32_t skill_count() const { return sim_.config().lanes_count >= 2 ? highway::kSkillCount : 2; }  // no merges on one lane
   highway::Sim sim_;
 };
 

@@ -123,6 +123,19 @@ double Sim::skill_goal_speed(uint32_t skill) const {
   return skill_speed_[skill];
 }
 
+bool Sim::skill_available(uint32_t skill) const {
+  if (skill >= kSkillCount) throw std::out_of_range("skill index " + std::to_string(skill) + " out of range (4 skills)");
+  if (skill == kAccelerate || skill == kDecelerate) return true;
+  const int32_t lane = v_[0].lane + (skill == kMergeLeft ? -1 : 1);
+  if (lane < 0 || lane >= cfg_.lanes_count) return false;
+  const auto [front, rear] = neighbours(0, lane);
+  // The ego's own braking counts the car ahead only (its IDM free-road term brakes above the
+  // speed limit, which is no reason to stay out of an empty lane).
+  const double ego_braking = idm_acceleration(0, 0, front) - idm_acceleration(0, 0, -1);
+  return idm_acceleration(rear, rear, 0) >= -k::kLaneChangeMaxBrakingImposed &&
+         ego_braking >= -k::kLaneChangeMaxBrakingImposed;
+}
+
 void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
   if (skill >= kSkillCount) throw std::out_of_range("skill index " + std::to_string(skill) + " out of range (4 skills)");
   const Vehicle& e = v_[0];

@@ -77,6 +77,9 @@ static hlr_status pt_get_spec(void* self, hlr_env_spec* out) {
   s.action = (hlr_box){sizeof(hlr_box), 2, act_low, act_high, act_names};
   s.max_episode_steps = MAX_STEPS;
   s.flags = HLR_ENV_CAN_SAVE;
+#ifdef BROKEN_INITIATION
+  s.flags |= HLR_ENV_HAS_INITIATION; /* the defect: declared, but the table has no skill_available */
+#endif
   s.metric_count = 1;
   s.metric_names = metric_names;
   s.success_metric = 0;
@@ -203,7 +206,8 @@ static hlr_status pt_render(void* self, char* buf, uint64_t cap, uint64_t* size)
 
 static const hlr_env_api pt_api = {sizeof(hlr_env_api), pt_destroy,     pt_last_error,   pt_get_spec,
                                    pt_reset,            pt_step,        pt_metrics,      pt_skill_reset,
-                                   pt_skill_status,     pt_save,        pt_restore,      pt_render};
+                                   pt_skill_status,     pt_save,        pt_restore,      pt_render,
+                                   NULL};
 
 /* Accepts "{}" and the defaults only (the host resolves every config to the full defaults). */
 static hlr_status pt_create(const char* config, const hlr_host* host, void** self, char* error, uint32_t cap) {

@@ -216,6 +216,11 @@ class Env {
   virtual void skill_status(uint32_t, double*, uint32_t*) const {
     throw Error(HLR_ERR_UNSUPPORTED, "this environment has no skills");
   }
+  // Initiation sets (set HLR_ENV_HAS_INITIATION in the spec): out[k] = whether skill k may start
+  // in the current state; the adapter checks that at least one may.
+  virtual void skill_available(bool*) const {
+    throw Error(HLR_ERR_UNSUPPORTED, "this environment declares no initiation sets");
+  }
   virtual std::vector<uint8_t> save_state() const {
     throw Error(HLR_ERR_UNSUPPORTED, "save_state is not supported");
   }
@@ -530,12 +535,26 @@ struct EnvAdapter : detail::Instance<T> {
     return g != HLR_OK ? g : st;
   }
 
+  static hlr_status skill_available(void* s, uint32_t* out) {
+    return detail::guard<T>(s, "skill_available", [&](auto& inst) {
+      auto* a = static_cast<EnvAdapter*>(s);
+      require(out != nullptr, HLR_ERR_INVALID_ARGUMENT, "available is NULL");
+      const size_t n = a->spec.skills.size();
+      std::unique_ptr<bool[]> av(new bool[n]());
+      inst.impl->skill_available(av.get());
+      bool any = false;
+      for (size_t k = 0; k < n; ++k) any = any || av[k];
+      if (!any) throw Error(HLR_ERR_STATE, "no skill may start in this state (initiation sets must cover every state)");
+      for (size_t k = 0; k < n; ++k) out[k] = av[k] ? 1u : 0u;
+    });
+  }
+
   static constexpr hlr_env_api api = {
       sizeof(hlr_env_api),
       [](void* s) { delete static_cast<EnvAdapter*>(s); },
       [](void* s) { return detail::last_error_of(static_cast<EnvAdapter*>(s)->error); },
       &get_spec, &reset, &step, &metrics, &skill_reset, &skill_status,
-      &save_state, &restore_state, &render_svg};
+      &save_state, &restore_state, &render_svg, &skill_available};
 };
 
 template <class T>

@@ -76,6 +76,10 @@ class Environment : public Handle<hlr_env_api> {
   void skill_status(uint32_t skill, double* reward, uint32_t* done) {
     check(api_->skill_status(self_, skill, reward, done), "skill_status");
   }
+  // The skills that may start now (the initiation sets): skill_count entries of 0 / 1, at least
+  // one 1; all 1 when the environment declares none.
+  void skill_available(uint32_t* out);
+  bool has_initiation() const { return spec_.flags & HLR_ENV_HAS_INITIATION; }
   bool can_save() const { return spec_.flags & HLR_ENV_CAN_SAVE; }
   bool can_render() const { return spec_.flags & HLR_ENV_CAN_RENDER; }
   std::vector<uint8_t> save_state() const;

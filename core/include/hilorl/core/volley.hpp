@@ -12,6 +12,7 @@ namespace hilorl {
 
 struct Volley {
   std::vector<double> preds;  // P0 at the decision
+  std::vector<uint32_t> available;  // the options that could start (the env's initiation sets)
   uint32_t option = 0;
   double logp = 0;            // log pi(option | P0) under the collecting planner
   double value = 0;           // critic value of P0
@@ -63,5 +64,9 @@ std::vector<Episode> run_volley_episodes(Hierarchy& h, uint64_t base_seed, uint3
 
 // Softmax in place over n logits; returns log-sum-exp.
 double softmax(double* x, uint32_t n);
+
+// Logits of options outside the initiation sets (available[c] == 0) to -inf: the softmax then
+// gives them probability 0 and no gradient.
+void mask_unavailable(double* logits, const uint32_t* available, uint32_t n);
 
 }  // namespace hilorl
