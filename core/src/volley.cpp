@@ -64,7 +64,10 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
     w.env->skill_available(available.data());
     v.available = available;
     v.option = choose(preds.data(), &v.logp);
-    if (hooks && hooks->decide) v.option = hooks->decide(preds.data(), v.option);
+    if (hooks && hooks->decide) {
+      const uint32_t c = hooks->decide(preds.data(), v.option);
+      if (c < no && available[c]) v.option = c;  // an option starts only inside its initiation set
+    }
     Policy& option = *w.options[v.option];
     // The critic is shared; only joint mode (one worker) reads it during the rollout. PPO computes
     // the values of collected volleys afterwards, in one batch.

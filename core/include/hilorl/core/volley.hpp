@@ -38,7 +38,8 @@ enum class VolleyMode {
 
 struct VolleyHooks {
   // Called at every decision with P0 and the planner's choice; may return another option
-  // (the automaton replay uses this to take control). Return `choice` to keep it.
+  // (the automaton replay uses this to take control). Return `choice` to keep it. A returned
+  // option outside the initiation sets (Volley::available) is ignored: `choice` stands.
   std::function<uint32_t(const double* preds, uint32_t choice)> decide;
 };
 
