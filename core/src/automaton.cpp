@@ -23,20 +23,23 @@ Dfa Automaton::dfa() const {
   return d;
 }
 
-int32_t Automaton::best_option(uint32_t state) const {
+int32_t Automaton::best_option(uint32_t state, const uint32_t* available) const {
   int32_t best = -1;
   uint64_t most = 0;
   for (uint32_t c = 0; c < options.size(); ++c)
-    if (transitions[state][c].first >= 0 && transitions[state][c].second > most) most = transitions[state][c].second, best = c;
+    if (transitions[state][c].first >= 0 && transitions[state][c].second > most && (!available || available[c]))
+      most = transitions[state][c].second, best = c;
   return best;
 }
 
 namespace {
 
-Condition condition_of(const FocusedSet& f, const double* preds) {
+Condition condition_of(const FocusedSet& f, const double* preds, const uint32_t* available, uint32_t options) {
   Condition c;
   c.predicates = f.predicates;
   for (uint32_t i : f.predicates) c.values.push_back(preds[i] > 0.5);
+  for (uint32_t o = 0; o < options; ++o)
+    if (!available[o]) c.unavailable.push_back(o);
   return c;
 }
 
@@ -167,10 +170,12 @@ std::string literal_text(const Hierarchy& h, uint32_t p, bool value, bool words)
 }
 
 std::string condition_text(const Hierarchy& h, const Condition& c, bool words) {
-  if (c.predicates.empty()) return "TRUE";
+  if (c.predicates.empty() && c.unavailable.empty()) return "TRUE";
   std::string s;
   for (size_t i = 0; i < c.predicates.size(); ++i)
     s += (i ? " AND " : "") + literal_text(h, c.predicates[i], c.values[i], words);
+  for (size_t i = 0; i < c.unavailable.size(); ++i)
+    s += (s.empty() ? "" : " AND ") + ("NOT " + h.option_names()[c.unavailable[i]] + (words ? " may start" : "?"));
   return s;
 }
 
@@ -201,9 +206,9 @@ SynthesisResult synthesise(Hierarchy& h, uint32_t traces, uint32_t volley, uint6
   Builder b(h.option_count());
   int64_t prev_state = -1, prev_option = -1;
   VolleyHooks hooks;
-  hooks.decide = [&](const double* preds, uint32_t choice) {
+  hooks.decide = [&](const double* preds, const uint32_t* available, uint32_t choice) {
     if (choice != prev_option) {
-      uint32_t s = b.state_for(condition_of(r.focused[choice], preds));
+      uint32_t s = b.state_for(condition_of(r.focused[choice], preds, available, h.option_count()));
       if (prev_state < 0) b.set_initial(s);
       else b.edge(static_cast<uint32_t>(prev_state), static_cast<uint32_t>(prev_option), s);
       prev_state = s;
@@ -235,11 +240,12 @@ ReplayResult replay(Hierarchy& h, const SynthesisResult& s, uint32_t episodes, u
   r.episodes = episodes;
   if (a.states.empty()) return r;
   Worker& w = h.master();
-  // Does state q's condition hold for these predicates?
-  auto holds = [&](uint32_t q, const double* preds) {
+  // Does state q's condition hold for these predicates and these available options?
+  auto holds = [&](uint32_t q, const double* preds, const uint32_t* available) {
     for (const auto& [c, n] : a.states[q].conditions) {
       bool ok = true;
       for (size_t i = 0; i < c.predicates.size() && ok; ++i) ok = (preds[c.predicates[i]] > 0.5) == (c.values[i] != 0);
+      for (size_t i = 0; i < c.unavailable.size() && ok; ++i) ok = !available[c.unavailable[i]];
       if (ok) return true;
     }
     return false;
@@ -247,15 +253,16 @@ ReplayResult replay(Hierarchy& h, const SynthesisResult& s, uint32_t episodes, u
   int64_t state = -1, option = -1;
   uint64_t decisions = 0, agree = 0;
   VolleyHooks hooks;
-  hooks.decide = [&](const double* preds, uint32_t planner_choice) {
+  hooks.decide = [&](const double* preds, const uint32_t* available, uint32_t planner_choice) {
     if (state < 0) {
       state = a.initial;
     } else if (option >= 0) {
       int32_t t = a.transitions[state][option].first;
-      if (t >= 0 && !a.states[t].accepting && holds(static_cast<uint32_t>(t), preds)) state = t;
+      // The accept state's own condition is empty (never holds) unless decision states merged into it.
+      if (t >= 0 && holds(static_cast<uint32_t>(t), preds, available)) state = t;
     }
-    int32_t o = a.best_option(static_cast<uint32_t>(state));
-    if (o < 0) o = option >= 0 ? static_cast<int32_t>(option) : static_cast<int32_t>(planner_choice);
+    int32_t o = a.best_option(static_cast<uint32_t>(state), available);
+    if (o < 0) o = option >= 0 && available[option] ? static_cast<int32_t>(option) : static_cast<int32_t>(planner_choice);
     option = o;
     ++decisions;
     agree += static_cast<uint32_t>(o) == planner_choice;
@@ -290,6 +297,7 @@ nlohmann::json automaton_json(const Hierarchy& h, const Automaton& a, const Synt
         lits.push_back({{"predicate", p}, {"id", h.predicate_texts()[p].id}, {"text", h.predicate_texts()[p].text},
                         {"value", c.values[i] != 0}});
       }
+      for (uint32_t o : c.unavailable) lits.push_back({{"option", h.option_names()[o]}, {"available", false}});
       conds.push_back({{"literals", lits}, {"text", condition_text(h, c, true)}, {"visits", n}});
     }
     states.push_back({{"id", q}, {"initial", q == a.initial}, {"accepting", a.states[q].accepting},

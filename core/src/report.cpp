@@ -32,7 +32,7 @@ std::vector<ReportFrame> render_episode_frames(Hierarchy& h, const VolleyParams&
   // Pass 1: how many decisions the episode makes (evaluation is deterministic for a seed).
   uint32_t decisions = 0;
   VolleyHooks counter;
-  counter.decide = [&](const double*, uint32_t choice) {
+  counter.decide = [&](const double*, const uint32_t*, uint32_t choice) {
     ++decisions;
     return choice;
   };
@@ -48,7 +48,7 @@ std::vector<ReportFrame> render_episode_frames(Hierarchy& h, const VolleyParams&
   uint32_t d = 0;
   size_t next = 0;
   VolleyHooks render;
-  render.decide = [&](const double*, uint32_t choice) {
+  render.decide = [&](const double*, const uint32_t*, uint32_t choice) {
     if (next < slots.size() && slots[next] == d) {
       frames.push_back({d * p.volley, h.option_names().at(choice), w.env->render_svg()});
       ++next;

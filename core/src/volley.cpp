@@ -65,7 +65,7 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
     v.available = available;
     v.option = choose(preds.data(), &v.logp);
     if (hooks && hooks->decide) {
-      const uint32_t c = hooks->decide(preds.data(), v.option);
+      const uint32_t c = hooks->decide(preds.data(), available.data(), v.option);
       if (c < no && available[c]) v.option = c;  // an option starts only inside its initiation set
     }
     Policy& option = *w.options[v.option];

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 
 #include "hilorl/core/automaton.hpp"
 #include "hilorl/core/run_config.hpp"
@@ -12,11 +13,19 @@
 using namespace hilorl;
 namespace fs = std::filesystem;
 
-TEST(Synthesis, WaypointsAutomatonIsTheTaskAutomaton) {
+namespace {
+
+// Train on waypoints (with the extra --set values), synthesise from 300 traces and check that
+// the minimised automaton is the task automaton and replays as a controller; `more` then looks
+// at the result.
+void check_task_automaton(const std::vector<std::string>& sets,
+                          const std::function<void(const Hierarchy&, const SynthesisResult&)>& more = {}) {
   Registry reg;
   reg.load_search_path();
   TrainOptions o;
-  o.config = resolve_run_config("env.waypoints", "", {"seed=0", "eval.episodes=20"});
+  std::vector<std::string> all = {"seed=0", "eval.episodes=20"};
+  all.insert(all.end(), sets.begin(), sets.end());
+  o.config = resolve_run_config("env.waypoints", "", all);
   o.out_dir = (fs::temp_directory_path() / ("hilorl-synth-" + std::to_string(::getpid()))).string();
   fs::remove_all(o.out_dir);
   Trainer t(reg, o);
@@ -52,5 +61,25 @@ TEST(Synthesis, WaypointsAutomatonIsTheTaskAutomaton) {
   auto files = write_automaton_files(h, s, &r, o.out_dir + "/automaton");
   EXPECT_TRUE(fs::exists(o.out_dir + "/automaton/automaton.dot"));
   EXPECT_TRUE(fs::exists(o.out_dir + "/automaton/automaton_unminimised.json"));
+  if (more) more(h, s);
   fs::remove_all(o.out_dir);
+}
+
+}  // namespace
+
+TEST(Synthesis, WaypointsAutomatonIsTheTaskAutomaton) { check_task_automaton({}); }
+
+// With initiation sets the decisions are taken among the options that may start, and the
+// automaton's conditions say which could not: before A go_to_b may not start, after A go_to_a.
+TEST(Synthesis, InitiationSetsEnterTheConditions) {
+  check_task_automaton({"env.config.initiation=true"}, [](const Hierarchy& h, const SynthesisResult& s) {
+    const Automaton& a = s.minimised;
+    const uint32_t q0 = a.initial;
+    const int32_t q1 = a.transitions[q0][0].first;
+    ASSERT_GE(q1, 0);
+    for (const auto& [c, n] : a.states[q0].conditions) EXPECT_EQ(c.unavailable, (std::vector<uint32_t>{1}));
+    for (const auto& [c, n] : a.states[q1].conditions) EXPECT_EQ(c.unavailable, (std::vector<uint32_t>{0}));
+    const std::string dot = automaton_dot(h, a, "test");
+    EXPECT_NE(dot.find("NOT go_to_b may start"), std::string::npos) << dot;
+  });
 }

@@ -275,7 +275,7 @@ TEST(Loop, DecisionsAreTakenAmongTheAvailableOptions) {
   EXPECT_GT(after_a, 0u);
   // A controller that always asks for go_to_b gets it only once A is visited.
   VolleyHooks always_b;
-  always_b.decide = [](const double*, uint32_t) { return 1u; };
+  always_b.decide = [](const double*, const uint32_t*, uint32_t) { return 1u; };
   for (const Episode& ep : run_volley_episodes(h, 900, 10, VolleyMode::evaluate, p, &always_b)) {
     EXPECT_EQ(ep.volleys.front().option, 0u);
     for (const Volley& v : ep.volleys) EXPECT_EQ(v.option, v.available[1] ? 1u : 0u);

@@ -17,14 +17,20 @@
 
 namespace hilorl {
 
-// A conjunction of literals over input predicates: the focused predicates and their values.
+// A conjunction of literals over input predicates (the focused predicates and their values) and,
+// where the environment declares initiation sets, over the options that could not start: the
+// decision was taken among the others.
 struct Condition {
   std::vector<uint32_t> predicates;
   std::vector<uint8_t> values;
+  std::vector<uint32_t> unavailable;  // options outside their initiation sets, ascending
   bool operator<(const Condition& o) const {
-    return predicates != o.predicates ? predicates < o.predicates : values < o.values;
+    if (predicates != o.predicates) return predicates < o.predicates;
+    return values != o.values ? values < o.values : unavailable < o.unavailable;
   }
-  bool operator==(const Condition& o) const { return predicates == o.predicates && values == o.values; }
+  bool operator==(const Condition& o) const {
+    return predicates == o.predicates && values == o.values && unavailable == o.unavailable;
+  }
 };
 
 struct AutomatonState {
@@ -41,7 +47,8 @@ struct Automaton {
   std::vector<std::vector<std::pair<int32_t, uint64_t>>> transitions;
   Dfa dfa() const;
   // The option taken most often out of `state` (-1 if none).
-  int32_t best_option(uint32_t state) const;
+  // The state's most frequent outgoing option, among the available ones when `available` is given.
+  int32_t best_option(uint32_t state, const uint32_t* available = nullptr) const;
 };
 
 struct FocusedSet {
@@ -68,7 +75,7 @@ struct ReplayResult {
 
 // The minimised automaton as the controller: its state follows the predicates (a transition
 // out of the current state is taken when its target's condition holds), and the state's most
-// frequent option acts.
+// frequent option that may start acts.
 ReplayResult replay(Hierarchy& h, const SynthesisResult& s, uint32_t episodes, uint32_t volley, uint64_t seed);
 
 nlohmann::json automaton_json(const Hierarchy& h, const Automaton& a, const SynthesisResult& s);

@@ -37,10 +37,11 @@ enum class VolleyMode {
 };
 
 struct VolleyHooks {
-  // Called at every decision with P0 and the planner's choice; may return another option
-  // (the automaton replay uses this to take control). Return `choice` to keep it. A returned
-  // option outside the initiation sets (Volley::available) is ignored: `choice` stands.
-  std::function<uint32_t(const double* preds, uint32_t choice)> decide;
+  // Called at every decision with P0, the options that may start (1 / 0 per option) and the
+  // planner's choice; may return another option (the automaton replay uses this to take
+  // control). Return `choice` to keep it. A returned option that may not start is ignored:
+  // `choice` stands.
+  std::function<uint32_t(const double* preds, const uint32_t* available, uint32_t choice)> decide;
 };
 
 struct VolleyParams {
