@@ -195,6 +195,16 @@ TEST(Initiation, MergesNeedTheirLaneAndASafeGap) {
     r.sim.refresh();
     EXPECT_TRUE(r.sim.skill_available(kMergeLeft));
     EXPECT_TRUE(r.sim.skill_available(kMergeRight));
+    // A stricter criterion (0.5 m/s^2) turns both down.
+    Config strict = empty_road(3);
+    strict.merge_safe_braking = 0.5;
+    Road s(strict);
+    place_ego(s, 1);
+    s.add(0, -60, 22, 22);
+    s.add(2, 80, 25, 25);
+    s.sim.refresh();
+    EXPECT_FALSE(s.sim.skill_available(kMergeLeft));
+    EXPECT_FALSE(s.sim.skill_available(kMergeRight));
     // Far above the speed limit on an empty lane is no reason to stay out of it.
     r.sim.vehicles()[0].speed = 38;
     r.sim.vehicles().resize(1);

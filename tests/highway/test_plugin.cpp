@@ -132,6 +132,7 @@ TEST(Plugin, BadConfigsNameTheKey) {
                {R"({"vehicles_count": "many"})", "vehicles_count"},
                {R"({"reward_speed_range": [30]})", "reward_speed_range"},
                {R"({"offroad_terminal": 1})", "offroad_terminal"},
+               {R"({"merge_safe_braking": 0})", "merge_safe_braking"},
                {"{not json", "JSON"}};
   for (const auto& c : cases) {
     Env env(c.config);

@@ -92,6 +92,8 @@ void Config::validate() const {
   if (!(speed_limit > 0)) throw ConfigError("speed_limit", "must be > 0");
   need_finite("perception_distance", perception_distance);
   if (!(perception_distance > 0)) throw ConfigError("perception_distance", "must be > 0");
+  need_finite("merge_safe_braking", merge_safe_braking);
+  if (!(merge_safe_braking > 0)) throw ConfigError("merge_safe_braking", "must be > 0");
   need_range("overtake_distance_range", overtake_distance_range, false);
   if (overtake_distance_range[0] <= k::kLength)
     throw ConfigError("overtake_distance_range", "must start beyond a car length (5 m)");

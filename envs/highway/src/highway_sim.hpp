@@ -56,6 +56,7 @@ struct Config {
   double road_length = 10000;
   double speed_limit = 30;
   double perception_distance = 200;
+  double merge_safe_braking = 2;  // m/s^2: a merge may start when nobody brakes harder (MOBIL's 2)
   // overtake scenario
   double overtake_distance_range[2] = {30, 50};  // initial gap to the slow car, m (centre to centre)
   double overtake_speed_range[2] = {15, 20};     // the slow car's speed, m/s

@@ -40,6 +40,7 @@ const char* const kDefaults = R"({
   "road_length": 10000,
   "speed_limit": 30,
   "perception_distance": 200,
+  "merge_safe_braking": 2,
   "overtake_distance_range": [30, 50],
   "overtake_speed_range": [15, 20],
   "success_reward": 1.0,
@@ -114,6 +115,7 @@ highway::Config parse(const sdk::Config& c) {
   h.road_length = number(c, "road_length");
   h.speed_limit = number(c, "speed_limit");
   h.perception_distance = number(c, "perception_distance");
+  h.merge_safe_braking = number(c, "merge_safe_braking");
   range2(c, "overtake_distance_range", h.overtake_distance_range);
   range2(c, "overtake_speed_range", h.overtake_speed_range);
   h.success_reward = number(c, "success_reward");

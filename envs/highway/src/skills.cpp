@@ -132,8 +132,7 @@ bool Sim::skill_available(uint32_t skill) const {
   // The ego's own braking counts the car ahead only (its IDM free-road term brakes above the
   // speed limit, which is no reason to stay out of an empty lane).
   const double ego_braking = idm_acceleration(0, 0, front) - idm_acceleration(0, 0, -1);
-  return idm_acceleration(rear, rear, 0) >= -k::kLaneChangeMaxBrakingImposed &&
-         ego_braking >= -k::kLaneChangeMaxBrakingImposed;
+  return idm_acceleration(rear, rear, 0) >= -cfg_.merge_safe_braking && ego_braking >= -cfg_.merge_safe_braking;
 }
 
 void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
