@@ -263,7 +263,7 @@ TEST(Skills, ScriptedControllersReachEachDoneTest) {
           goal = 30;
           if (o[obs::kAhead] > 0.5) {
             const double vf = o[obs::kAhead + 3], gap = o[obs::kAhead + 1] * kXUnit - 5;
-            goal = std::max(0.0, std::min(goal, vf + (gap - 10 - vf) / 2));
+            goal = std::max(0.0, std::min(goal, vf + (gap - 10 - 1.5 * vf) / 2));
           }
         }
         if (skill == kDecelerate) {
@@ -307,7 +307,7 @@ TEST(Skills, StartStatesAndRewardShape) {
   sim.skill_status(kMergeRight, &r1, &d);
   EXPECT_GT(r1, r0);
   // Accelerate aims at 30 m/s on a free road and is capped behind a slower car: a car 50 m
-  // ahead (centre to centre) at 22 m/s gives 22 + (45 - 10 - 22) / 2 = 28.5 m/s.
+  // ahead (centre to centre) at 22 m/s gives 22 + (45 - 10 - 1.5 x 22) / 2 = 23 m/s.
   sim.skill_reset(kAccelerate, 9);
   {
     auto& v = sim.vehicles();
@@ -317,10 +317,10 @@ TEST(Skills, StartStatesAndRewardShape) {
     f.x += 50, f.speed = 22, f.heading = 0;
     v.push_back(f);
     sim.refresh();
-    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 28.5, 1e-9);
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 23, 1e-9);
     v[1].x = v[0].x + 20;  // too close: the goal drops below the car's speed
     sim.refresh();
-    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 22 + (15 - 10 - 22) / 2.0, 1e-9);
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 22 + (15 - 10 - 1.5 * 22) / 2.0, 1e-9);
     v.resize(1);
     sim.refresh();
     EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 30, 1e-9);
@@ -362,24 +362,25 @@ TEST(Skills, StartStatesAndRewardShape) {
     sim.refresh();
     double far_r, near_r;
     bool dn;
-    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 25, 1e-9);  // 20 + (40 - 10 - 20) / 2
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 20, 1e-9);  // 20 + (40 - 10 - 1.5 x 20) / 2: follow
     sim.skill_status(kAccelerate, &far_r, &dn);
     v[1].x = v[0].x + 5 + 15;  // 0.75 s gap: half of 1.5 s, penalty 2 x 0.5
     sim.refresh();
-    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 12.5, 1e-9);  // 20 + (15 - 10 - 20) / 2
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 7.5, 1e-9);  // 20 + (15 - 10 - 1.5 x 20) / 2
     sim.skill_status(kAccelerate, &near_r, &dn);
-    // speed error 7.5 instead of 5 (-0.25) and the time-gap penalty (-1)
-    EXPECT_NEAR(near_r - far_r, -1.25, 1e-9);
+    // Far, the car followed at the goal holds the done test (+1); near, the speed error 12.5
+    // (-1.25) and the time-gap penalty (-1).
+    EXPECT_NEAR(near_r - far_r, -1 - 1.25 - 1, 1e-9);
     // Far above the capped goal, braking still pays: 27.5 m/s off costs 2.75 (not the 1 of a
-    // term saturating at 10 m/s) against 1.75 at 30 m/s; time gaps 0.25 / 0.33 s of 1.5 s.
-    double at30, at40;
-    v[0].speed = 30;
+    // term saturating at 10 m/s) against 1.75 at 25 m/s; time gaps 0.43 / 0.6 s of 1.5 s.
+    double at25, at35;
+    v[0].speed = 25;
     sim.refresh();
-    sim.skill_status(kAccelerate, &at30, &dn);
-    v[0].speed = 40;
+    sim.skill_status(kAccelerate, &at25, &dn);
+    v[0].speed = 35;
     sim.refresh();
-    sim.skill_status(kAccelerate, &at40, &dn);
-    EXPECT_NEAR(at40 - at30, -1.0 - 2 * (15.0 / 45 - 15.0 / 60), 1e-9);
+    sim.skill_status(kAccelerate, &at35, &dn);
+    EXPECT_NEAR(at35 - at25, -1.0 - 2 * (15.0 / 37.5 - 15.0 / 52.5), 1e-9);
   }
   {
     // A car straddling a lane line has the cars of both lanes ahead of it: the goal, the
@@ -394,11 +395,11 @@ TEST(Skills, StartStatesAndRewardShape) {
     v.push_back(f);
     sim.refresh();
     EXPECT_EQ(sim.ego().lane, 3);
-    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 12.5, 1e-9);
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 7.5, 1e-9);  // 20 + (15 - 10 - 1.5 x 20) / 2
     v[0].y = 9.9;  // closest lane 2: the car is still the one ahead
     sim.refresh();
     EXPECT_EQ(sim.ego().lane, 2);
-    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 12.5, 1e-9);
+    EXPECT_NEAR(sim.skill_goal_speed(kAccelerate), 7.5, 1e-9);
     double o[kObsDim];
     sim.observe(o);
     EXPECT_EQ(o[obs::kAhead], 1);

@@ -103,14 +103,15 @@ double Sim::skill_goal_speed(uint32_t skill) const {
   const double vmax = cfg_.ego_speed_range[1], vmin = cfg_.ego_speed_range[0];
   if (skill == kAccelerate) {
     // The highest safe speed: the top of the reward range, capped near a car ahead so that it is
-    // closed on at most (gap - safe gap) / 2 s faster than its speed (safe gap: 10 m + 1 s). An
-    // option that runs into the car ahead is useless to a planner that decides once a volley.
+    // closed on at most (gap - safe gap) / 2 s faster than its speed (safe gap: 10 m + 1.5 s, the
+    // traffic's IDM headway). An option that runs into the car ahead is useless to a planner
+    // that decides once a volley; one that follows at 1 s is one the planner brakes for.
     double goal = std::min(cfg_.reward_speed_range[1], vmax);
     const int32_t f = front_among(0, e.lane_mask);
     if (f >= 0) {
       const double vf = v_[f].speed * std::cos(v_[f].heading);
       const double gap = v_[f].x - e.x - k::kLength;
-      goal = std::min(goal, vf + (gap - 10 - vf) / 2);
+      goal = std::min(goal, vf + (gap - 10 - 1.5 * vf) / 2);
     }
     return std::max(goal, vmin);
   }
@@ -156,7 +157,7 @@ void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
     // must still pay.
     r -= std::min(std::abs(dv) / 10, 3.0);
     // Time-gap penalty below 1.5 s (up to -2 at touching): a dense braking signal long before
-    // a crash would teach it; the goal's safe gap (10 m + 1 s) is just outside it.
+    // a crash would teach it; the goal's safe gap (10 m + 1.5 s) is just outside it.
     const int32_t f = front_among(0, e.lane_mask);
     if (f >= 0) {
       const double gap = v_[f].x - e.x - k::kLength;
