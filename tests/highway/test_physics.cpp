@@ -184,32 +184,24 @@ TEST(Initiation, MergesNeedTheirLaneAndASafeGap) {
     EXPECT_FALSE(r.sim.skill_available(kMergeLeft));
     EXPECT_FALSE(r.sim.skill_available(kMergeRight));
   }
-  {
-    Road r(empty_road(3));
+  // Slower car 60 m behind on the left: d* = 10 + 1.5 22 + 22 (22 - 25) / (2 sqrt 15) = 34.5 m,
+  // braking 3 (34.5 / 60)^2 = 0.99. A car 80 m ahead on the right: d* = 47.5 m for us,
+  // 3 (47.5 / 80)^2 = 1.06. Both fit MOBIL's 2 m/s^2; a stricter 0.5 m/s^2 turns both down.
+  for (double limit : {2.0, 0.5}) {
+    Config c = empty_road(3);
+    c.merge_safe_braking = limit;
+    Road r(c);
     place_ego(r, 1);
-    // Slower car 60 m behind on the left: d* = 10 + 1.5 22 + 22 (22 - 25) / (2 sqrt 15) = 34.5 m,
-    // braking 3 (34.5 / 60)^2 = 0.99 < 2. A car 80 m ahead on the right: d* = 47.5 m for us,
-    // 3 (47.5 / 80)^2 = 1.06 < 2.
     r.add(0, -60, 22, 22);
     r.add(2, 80, 25, 25);
     r.sim.refresh();
-    EXPECT_TRUE(r.sim.skill_available(kMergeLeft));
-    EXPECT_TRUE(r.sim.skill_available(kMergeRight));
-    // A stricter criterion (0.5 m/s^2) turns both down.
-    Config strict = empty_road(3);
-    strict.merge_safe_braking = 0.5;
-    Road s(strict);
-    place_ego(s, 1);
-    s.add(0, -60, 22, 22);
-    s.add(2, 80, 25, 25);
-    s.sim.refresh();
-    EXPECT_FALSE(s.sim.skill_available(kMergeLeft));
-    EXPECT_FALSE(s.sim.skill_available(kMergeRight));
+    EXPECT_EQ(r.sim.skill_available(kMergeLeft), limit > 1) << limit;
+    EXPECT_EQ(r.sim.skill_available(kMergeRight), limit > 1) << limit;
     // Far above the speed limit on an empty lane is no reason to stay out of it.
     r.sim.vehicles()[0].speed = 38;
     r.sim.vehicles().resize(1);
     r.sim.refresh();
-    EXPECT_TRUE(r.sim.skill_available(kMergeLeft));
+    EXPECT_TRUE(r.sim.skill_available(kMergeLeft)) << limit;
   }
 }
 
