@@ -164,18 +164,15 @@ Automaton quotient(const Automaton& a, const Minimised& m) {
   return q;
 }
 
-std::string literal_text(const Hierarchy& h, uint32_t p, bool value, bool words) {
-  std::string name = words ? h.predicate_texts()[p].text : "p" + std::to_string(p);
-  return value ? name : "NOT " + name;
-}
-
-std::string condition_text(const Hierarchy& h, const Condition& c, bool words) {
-  if (c.predicates.empty() && c.unavailable.empty()) return "TRUE";
-  std::string s;
+// The condition in the predicates' words, e.g. "l0 - l1 in [0.1, inf) AND NOT merge_left may start".
+std::string condition_text(const Hierarchy& h, const Condition& c) {
+  std::vector<std::string> literals;
   for (size_t i = 0; i < c.predicates.size(); ++i)
-    s += (i ? " AND " : "") + literal_text(h, c.predicates[i], c.values[i], words);
-  for (size_t i = 0; i < c.unavailable.size(); ++i)
-    s += (s.empty() ? "" : " AND ") + ("NOT " + h.option_names()[c.unavailable[i]] + (words ? " may start" : "?"));
+    literals.push_back((c.values[i] ? "" : "NOT ") + h.predicate_texts()[c.predicates[i]].text);
+  for (uint32_t o : c.unavailable) literals.push_back("NOT " + h.option_names()[o] + " may start");
+  if (literals.empty()) return "TRUE";
+  std::string s = literals[0];
+  for (size_t i = 1; i < literals.size(); ++i) s += " AND " + literals[i];
   return s;
 }
 
@@ -298,7 +295,7 @@ nlohmann::json automaton_json(const Hierarchy& h, const Automaton& a, const Synt
                         {"value", c.values[i] != 0}});
       }
       for (uint32_t o : c.unavailable) lits.push_back({{"option", h.option_names()[o]}, {"available", false}});
-      conds.push_back({{"literals", lits}, {"text", condition_text(h, c, true)}, {"visits", n}});
+      conds.push_back({{"literals", lits}, {"text", condition_text(h, c)}, {"visits", n}});
     }
     states.push_back({{"id", q}, {"initial", q == a.initial}, {"accepting", a.states[q].accepting},
                       {"visits", a.states[q].visits}, {"conditions", conds}});
@@ -329,7 +326,7 @@ std::string automaton_dot(const Hierarchy& h, const Automaton& a, const std::str
         label += "\\n(+" + std::to_string(a.states[q].conditions.size() - 3) + " more)";
         break;
       }
-      label += "\\n" + dot_escape(condition_text(h, c, true));
+      label += "\\n" + dot_escape(condition_text(h, c));
     }
     d += "  q" + std::to_string(q) + " [shape=" + (a.states[q].accepting ? "doublecircle" : "circle") + ", label=\"" + label +
          "\"];\n";

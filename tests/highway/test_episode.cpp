@@ -465,11 +465,14 @@ TEST(Performance, StepsDoNotAllocateAfterWarmUp) {
   double o[kObsDim];
   for (int t = 0; t < 5; ++t) sim.step(0, 0);  // warm-up
   const uint64_t before = g_allocs.load();
+  uint32_t merges_available = 0;
   for (int t = 0; t < 50; ++t) {
     sim.observe(o);
+    for (uint32_t k = 0; k < kSkillCount; ++k) merges_available += k >= kMergeLeft && sim.skill_available(k);
     sim.step(drivers::idm_action(o, 25), 0);
   }
-  EXPECT_EQ(g_allocs.load() - before, 0u);
+  EXPECT_EQ(g_allocs.load() - before, 0u);  // the initiation sets too: they are asked every decision
+  EXPECT_GT(merges_available, 0u);
 }
 
 TEST(Steering, LateralSpeedModeTracksTheCommand) {

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -33,6 +35,14 @@ struct Plugin {
     throw std::runtime_error("no component " + id);
   }
 };
+
+// The component `id` of the plugin file `path`, which stays loaded for the whole test binary.
+inline const hlr_component& loaded_component(const std::string& path, const std::string& id) {
+  static std::map<std::string, std::unique_ptr<Plugin>> plugins;
+  std::unique_ptr<Plugin>& p = plugins[path];
+  if (!p) p = std::make_unique<Plugin>(path);
+  return p->component(id);
+}
 
 // Create an instance; on failure return NULL and put the message into *error.
 inline void* create(const hlr_component& c, const std::string& config, std::string* error = nullptr) {

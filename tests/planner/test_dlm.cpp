@@ -227,11 +227,7 @@ TEST(DlmModel, HardCircuitIsTheBooleanOperators) {
 
 // ------------------------------------------------------------------ through the plugin ABI
 
-const hilorl_test::Plugin& plugin() {
-  static hilorl_test::Plugin p(DLM_PLUGIN);
-  return p;
-}
-const hlr_component& comp() { return plugin().component("planner.dlm"); }
+const hlr_component& comp() { return hilorl_test::loaded_component(DLM_PLUGIN, "planner.dlm"); }
 const hlr_planner_api* api() { return static_cast<const hlr_planner_api*>(comp().api); }
 
 struct Planner : hilorl_test::PlannerHandle {

@@ -10,11 +10,7 @@
 
 namespace {
 
-const hilorl_test::Plugin& plugin() {
-  static hilorl_test::Plugin p(MLP_PLUGIN);
-  return p;
-}
-const hlr_component& comp() { return plugin().component("planner.mlp"); }
+const hlr_component& comp() { return hilorl_test::loaded_component(MLP_PLUGIN, "planner.mlp"); }
 const hlr_planner_api* api() { return static_cast<const hlr_planner_api*>(comp().api); }
 
 struct Planner : hilorl_test::PlannerHandle {

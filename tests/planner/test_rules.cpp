@@ -13,11 +13,7 @@
 
 namespace {
 
-const hilorl_test::Plugin& plugin() {
-  static hilorl_test::Plugin p(RULES_PLUGIN);
-  return p;
-}
-const hlr_component& comp() { return plugin().component("planner.rules"); }
+const hlr_component& comp() { return hilorl_test::loaded_component(RULES_PLUGIN, "planner.rules"); }
 const hlr_planner_api* api() { return static_cast<const hlr_planner_api*>(comp().api); }
 
 struct Planner : hilorl_test::PlannerHandle {

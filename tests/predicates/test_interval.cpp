@@ -10,13 +10,7 @@
 
 namespace {
 
-using hilorl_test::Plugin;
-
-const Plugin& plugin() {
-  static Plugin p(PREDICATES_PLUGIN);
-  return p;
-}
-const hlr_component& comp() { return plugin().component("predicates.interval"); }
+const hlr_component& comp() { return hilorl_test::loaded_component(PREDICATES_PLUGIN, "predicates.interval"); }
 const hlr_predicates_api* api() { return static_cast<const hlr_predicates_api*>(comp().api); }
 
 // A highway-like observation space.

@@ -217,7 +217,7 @@ class Env {
     throw Error(HLR_ERR_UNSUPPORTED, "this environment has no skills");
   }
   // Initiation sets (set HLR_ENV_HAS_INITIATION in the spec): out[k] = whether skill k may start
-  // in the current state; the adapter checks that at least one may.
+  // in the current state; at least one must (the host and the conformance kit check it).
   virtual void skill_available(bool*) const {
     throw Error(HLR_ERR_UNSUPPORTED, "this environment declares no initiation sets");
   }
@@ -396,6 +396,7 @@ struct EnvAdapter : detail::Instance<T> {
   std::vector<hlr_skill_info> skill_infos;
   hlr_env_spec c_spec{};
   std::vector<double> clipped;
+  std::unique_ptr<bool[]> available;  // skill_available's scratch (std::vector<bool> has no bool*)
   uint32_t success_index = UINT32_MAX;
   bool running = false;
 
@@ -419,6 +420,7 @@ struct EnvAdapter : detail::Instance<T> {
       if (spec.metric_names[i] == spec.success_metric) success_index = static_cast<uint32_t>(i);
     c_spec.success_metric = success_index;
     clipped.resize(spec.action.dim());
+    available.reset(new bool[spec.skills.size()]());
   }
 
   void check_obs(const double* obs, const char* where) const {
@@ -540,12 +542,9 @@ struct EnvAdapter : detail::Instance<T> {
       auto* a = static_cast<EnvAdapter*>(s);
       require(out != nullptr, HLR_ERR_INVALID_ARGUMENT, "available is NULL");
       const size_t n = a->spec.skills.size();
-      std::unique_ptr<bool[]> av(new bool[n]());
-      inst.impl->skill_available(av.get());
-      bool any = false;
-      for (size_t k = 0; k < n; ++k) any = any || av[k];
-      if (!any) throw Error(HLR_ERR_STATE, "no skill may start in this state (initiation sets must cover every state)");
-      for (size_t k = 0; k < n; ++k) out[k] = av[k] ? 1u : 0u;
+      std::fill(a->available.get(), a->available.get() + n, false);
+      inst.impl->skill_available(a->available.get());
+      for (size_t k = 0; k < n; ++k) out[k] = a->available[k] ? 1u : 0u;
     });
   }
 
