@@ -21,7 +21,8 @@ const json& run_defaults() {
       "eval_every": 2000,
       "eval_episodes": 20,
       "success": 0.9,
-      "updates_per_step": 1
+      "updates_per_step": 1,
+      "keep_best": false
     },
     "planner_training": {"epochs": 30, "episodes": 16},
     "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true, "option_reward": "skill+env", "train_planner": true, "reset_replay": false},
@@ -90,9 +91,31 @@ json env_preset(const std::string& env_id) {
 
 namespace {
 
+const char* kind(const json& j) {
+  if (j.is_boolean()) return "boolean";
+  if (j.is_number()) return "number";
+  if (j.is_string()) return "string";
+  if (j.is_array()) return "list";
+  if (j.is_object()) return "object";
+  return "null";
+}
+
+// A value replacing a default must be of the default's kind; where the default is a whole
+// number, a whole number, and where it is non-negative, a non-negative one.
+void check_kind(const json& def, const json& value, const std::string& path) {
+  auto fail = [&](const std::string& want) {
+    throw Error("config key '" + path + "': expected " + want + ", got " + value.dump());
+  };
+  const std::string want = kind(def);
+  if (want != kind(value)) fail((want == "object" ? "an " : "a ") + want);
+  if (def.is_number_integer() && !value.is_number_integer()) fail("a whole number");
+  if (def.is_number_unsigned() && !value.is_number_unsigned()) fail("a whole number >= 0");
+}
+
 // Merge `over` into `base`: unknown keys are errors (named, with the closest known key); a
 // component's "config" is merged deeply without checks (the component validates it) and is
-// reset when the component's id changes; lists and scalars are replaced.
+// reset when the component's id changes; lists and scalars are replaced, by values of the same
+// kind (a number for a number, ...).
 void merge(json& base, const json& over, const std::string& where, bool free_form = false) {
   if (!over.is_object()) throw Error(where + ": expected a JSON object, got " + std::string(over.type_name()));
   // Another component in a slot: the config meant for the one it replaces does not apply.
@@ -107,10 +130,12 @@ void merge(json& base, const json& over, const std::string& where, bool free_for
       throw Error(msg);
     }
     json& slot = base[it.key()];
-    if (slot.is_object() && it.value().is_object())
+    if (slot.is_object() && it.value().is_object()) {
       merge(slot, it.value(), path, free_form || it.key() == "config");
-    else
+    } else {
+      if (!free_form) check_kind(slot, it.value(), path);
       slot = it.value();
+    }
   }
 }
 

@@ -58,7 +58,7 @@ std::string fmt(double v) {
 }
 
 constexpr uint32_t kStateMagic = 0x54534C48;  // "HLST"
-constexpr uint32_t kStateVersion = 1;
+constexpr uint32_t kStateVersion = 2;
 
 }  // namespace
 
@@ -79,6 +79,10 @@ struct Trainer::State {
   uint64_t env_steps = 0, episodes = 0;
   uint64_t rng = 0;
   std::vector<std::string> rows;   // the metrics CSV, without its header
+  // pretrain.keep_best: the current skill's best evaluation so far and its policy (with replay).
+  double best_success = -1;
+  uint32_t best_epoch = 0;
+  std::vector<uint8_t> best_policy;
 };
 
 Trainer::State Trainer::read_state(sdk::Reader& r) {
@@ -92,6 +96,9 @@ Trainer::State Trainer::read_state(sdk::Reader& r) {
   s.rng = r.get<uint64_t>();
   uint64_t rows = r.get<uint64_t>();
   for (uint64_t i = 0; i < rows; ++i) s.rows.push_back(r.get_string());
+  s.best_success = r.get<double>();
+  s.best_epoch = r.get<uint32_t>();
+  s.best_policy = r.get_vector<uint8_t>();
   return s;
 }
 
@@ -127,7 +134,7 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
       s_->stage = "planner";
     }
   }
-  started_ = now_seconds();
+  started_ = stage_started_ = last_report_ = now_seconds();
 }
 
 Trainer::~Trainer() = default;
@@ -144,9 +151,12 @@ void Trainer::report(const std::string& stage, uint32_t epoch, uint32_t epochs, 
   p.epoch = epoch;
   p.epochs = epochs;
   p.env_steps = s_->env_steps;
-  double elapsed = now_seconds() - started_;
+  const double now = now_seconds(), elapsed = now - started_;
+  if (stage != shown_stage_) shown_stage_ = stage, stage_first_epoch_ = epoch > 0 ? epoch - 1 : 0, stage_started_ = last_report_;
+  last_report_ = now;
   p.steps_per_second = elapsed > 0 ? s_->env_steps / elapsed : 0;
-  p.eta_seconds = epoch > 0 && epochs > epoch ? elapsed / epoch * (epochs - epoch) : 0;
+  const uint32_t done = epoch - stage_first_epoch_;
+  p.eta_seconds = done > 0 && epochs > epoch ? (now - stage_started_) / done * (epochs - epoch) : 0;
   p.metrics = m;
   opt_.progress(p);
 }
@@ -197,6 +207,7 @@ void Trainer::pretrain() {
   const uint64_t budget = pc["steps"], eval_every = pc["eval_every"];
   const uint32_t max_steps = pc["episode_steps"], eval_eps = pc["eval_episodes"], ups = pc["updates_per_step"];
   const double target = pc["success"];
+  const bool keep_best = pc["keep_best"];
   Worker& w = h_->master();
   std::vector<double> obs(h_->obs_dim()), next(h_->obs_dim()), act(h_->act_dim());
   const uint64_t seed = opt_.config["seed"];
@@ -234,6 +245,8 @@ void Trainer::pretrain() {
       double success = skill_success(k, eval_eps);
       reached = success >= target;
       ++s_->epoch;
+      if (keep_best && !reached && success >= s_->best_success)
+        s_->best_success = success, s_->best_epoch = s_->epoch, s_->best_policy = pol.save(HLR_POLICY_SAVE_REPLAY);
       std::map<std::string, double> m{{"skill_success", success}};
       if (n_upd) m["critic_loss"] = critic_loss / n_upd;
       add_row(stage, s_->epoch, m);
@@ -244,6 +257,14 @@ void Trainer::pretrain() {
     if (!reached && opt_.progress)
       std::fprintf(stderr, "note: skill '%s' did not reach success %.2f within %llu steps\n", h_->option_names()[k].c_str(),
                    target, static_cast<unsigned long long>(budget));
+    if (!reached && !s_->best_policy.empty() && s_->best_epoch != s_->epoch) {
+      // The last evaluation was not the best: the pool gets the policy that evaluated best.
+      pol.load(s_->best_policy);
+      if (opt_.progress)
+        std::fprintf(stderr, "note: skill '%s' keeps its evaluation %u of %u (success %.3f)\n", h_->option_names()[k].c_str(),
+                     s_->best_epoch, s_->epoch, s_->best_success);
+    }
+    s_->best_success = -1, s_->best_epoch = 0, s_->best_policy.clear();
     if (s_->skill + 1 < h_->option_count()) {
       // Save with the next skill as the resume point.
       ++s_->skill;
@@ -546,6 +567,9 @@ void Trainer::save_checkpoint() {
   w.put(s_->rng);
   w.put<uint64_t>(s_->rows.size());
   for (const auto& r : s_->rows) w.put_string(r);
+  w.put(s_->best_success);
+  w.put(s_->best_epoch);
+  w.put_vector(s_->best_policy);
   w.put<uint8_t>(flat_ ? 1 : 0);
   if (flat_) {
     w.put_vector(flat_->save(HLR_POLICY_SAVE_REPLAY));

@@ -2,8 +2,10 @@
 // across worker counts, bit-for-bit resume, and checkpoint integrity.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "hilorl/core/checkpoint.hpp"
 #include "hilorl/core/run_config.hpp"
@@ -89,26 +91,73 @@ TEST(Loop, SameSeedSameMetricsWithOneAndTwoWorkers) {
   for (auto& d : {a, b, c}) fs::remove_all(d);
 }
 
+TEST(Loop, PreTrainingKeepsTheBestEvaluatedPolicy) {
+  // With an unreachable target every skill trains its whole budget; with keep_best the pool holds
+  // the policy of its best evaluation (the last of equals), without it the last policy.
+  bool some_skill_peaked_early = false;
+  for (bool keep : {false, true}) {
+    std::string d = tmpdir(keep ? "best" : "last");
+    // (With these, go_to_b evaluates 0.6 after 1250 steps and 0.4 after 1500.)
+    TrainOptions o = small(d, {"pretrain.eval_every=250", "pretrain.eval_episodes=5", "pretrain.success=2",
+                               std::string("pretrain.keep_best=") + (keep ? "true" : "false")});
+    o.pretrain_only = true;
+    Trainer t(registry(), o);
+    t.run();
+    std::istringstream csv(slurp(d + "/metrics.csv"));
+    std::string line;
+    std::getline(csv, line);
+    std::vector<std::string> header;
+    for (std::istringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+    const size_t col = std::find(header.begin(), header.end(), "skill_success") - header.begin();
+    ASSERT_LT(col, header.size());
+    std::map<std::string, std::vector<double>> evals;  // per skill, in order
+    for (std::string row; std::getline(csv, row);) {
+      std::vector<std::string> f;
+      for (std::istringstream r(row); std::getline(r, line, ',');) f.push_back(line);
+      if (f[0].rfind("pretrain/", 0) == 0) evals[f[0].substr(9)].push_back(std::stod(f[col]));
+    }
+    const auto& names = t.hierarchy().option_names();
+    for (uint32_t k = 0; k < names.size(); ++k) {
+      const std::vector<double>& e = evals.at(names[k]);
+      ASSERT_EQ(e.size(), 6u) << names[k];
+      const double best = *std::max_element(e.begin(), e.end());
+      if (best > e.back()) some_skill_peaked_early = true;
+      EXPECT_NEAR(t.skill_success(k, o.config["pretrain"]["eval_episodes"]), keep ? best : e.back(), 1e-12) << names[k];
+    }
+    fs::remove_all(d);
+  }
+  EXPECT_TRUE(some_skill_peaked_early);  // else the test could not tell the two apart
+}
+
 TEST(Loop, InterruptThenResumeIsBitForBit) {
-  std::string ref = tmpdir("ref"), cut = tmpdir("cut");
-  Trainer(registry(), small(ref)).run();
-  // Interrupt once the planner stage has logged two epochs, then resume.
-  std::atomic<bool> stop{false};
-  TrainOptions o = small(cut);
-  o.interrupt = &stop;
-  o.progress = [&](const Progress& p) {
-    if (p.stage == "planner" && p.epoch == 2) stop = true;
+  // Interrupted in the planner stage, and in pre-training while a best-evaluated policy is kept
+  // (go_to_b has peaked at its second-to-last evaluation, see the test above).
+  const std::vector<std::string> keeping = {"pretrain.eval_every=250", "pretrain.eval_episodes=5", "pretrain.success=2"};
+  struct Cut {
+    const char* stage;
+    uint32_t epoch;
+    std::vector<std::string> sets;
   };
-  EXPECT_THROW(Trainer(registry(), o).run(), Interrupted);
-  EXPECT_TRUE(fs::exists(cut + "/checkpoint.bin"));
-  TrainOptions r = small(cut);
-  r.resume = true;
-  Trainer(registry(), r).run();
-  EXPECT_EQ(slurp(cut + "/metrics.csv"), slurp(ref + "/metrics.csv"));
-  auto ea = nlohmann::json::parse(slurp(ref + "/eval.json")), eb = nlohmann::json::parse(slurp(cut + "/eval.json"));
-  EXPECT_EQ(ea["metrics"], eb["metrics"]);
-  fs::remove_all(ref);
-  fs::remove_all(cut);
+  for (const Cut& at : {Cut{"planner", 2, {}}, Cut{"pretrain/go_to_b", 5, keeping}}) {
+    std::string ref = tmpdir("ref"), cut = tmpdir("cut");
+    Trainer(registry(), small(ref, at.sets)).run();
+    std::atomic<bool> stop{false};
+    TrainOptions o = small(cut, at.sets);
+    o.interrupt = &stop;
+    o.progress = [&](const Progress& p) {
+      if (p.stage == at.stage && p.epoch == at.epoch) stop = true;
+    };
+    EXPECT_THROW(Trainer(registry(), o).run(), Interrupted) << at.stage;
+    EXPECT_TRUE(fs::exists(cut + "/checkpoint.bin"));
+    TrainOptions r = small(cut, at.sets);
+    r.resume = true;
+    Trainer(registry(), r).run();
+    EXPECT_EQ(slurp(cut + "/metrics.csv"), slurp(ref + "/metrics.csv")) << at.stage;
+    auto ea = nlohmann::json::parse(slurp(ref + "/eval.json")), eb = nlohmann::json::parse(slurp(cut + "/eval.json"));
+    EXPECT_EQ(ea["metrics"], eb["metrics"]) << at.stage;
+    fs::remove_all(ref);
+    fs::remove_all(cut);
+  }
 }
 
 TEST(Loop, TruncatedOrCorruptedCheckpointIsAnErrorThatSaysSo) {
@@ -172,6 +221,22 @@ TEST(Loop, ConfigErrorsNameTheKey) {
     EXPECT_NE(std::string(e.what()).find("did you mean 'clip'?"), std::string::npos) << e.what();
   }
   EXPECT_THROW(resolve_run_config("env.waypoints", "{not json", {}), Error);
+  // A value of the wrong kind is named with what was expected.
+  const std::pair<const char*, const char*> kinds[] = {{"pretrain.keep_best=maybe", "expected a boolean, got \"maybe\""},
+                                                       {"pretrain.steps=1.5", "expected a whole number, got 1.5"},
+                                                       {"eval.episodes=-3", "expected a whole number >= 0, got -3"},
+                                                       {"ppo=0.1", "expected an object, got 0.1"},
+                                                       {"ppo.critic_hidden=64", "expected a list, got 64"}};
+  for (const auto& [set, message] : kinds) {
+    try {
+      resolve_run_config("env.waypoints", "", {set});
+      ADD_FAILURE() << set;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(std::string(set).substr(0, std::string(set).find('='))), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_NO_THROW(resolve_run_config("env.waypoints", R"({"ppo": {"lr": 1}, "policy": {"config": {"anything": "x"}}})", {}));
   // Component configs are the component's business: its own validation names the key.
   TrainOptions o = small(tmpdir("badkey"), {"policy.config.actor_lrr=0.1"});
   try {

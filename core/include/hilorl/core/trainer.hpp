@@ -70,6 +70,9 @@ class Trainer {
   EvalReport run();
   // Evaluate the current state over `episodes` seeded episodes (deterministic decisions).
   EvalReport evaluate(uint32_t episodes);
+  // The pre-training evaluation of option `skill`: the fraction of `episodes` seeded skill
+  // episodes (deterministic actions) that reach the skill's done test.
+  double skill_success(uint32_t skill, uint32_t episodes);
   Hierarchy& hierarchy() { return *h_; }
   const nlohmann::json& config() const { return opt_.config; }
   const std::string& out_dir() const { return opt_.out_dir; }
@@ -81,7 +84,6 @@ class Trainer {
   void pretrain();
   void train_planner(bool joint);
   void train_flat();
-  double skill_success(uint32_t skill, uint32_t episodes);
   EvalReport evaluate_flat(uint32_t episodes);
   void save_checkpoint();
   void load_checkpoint(const std::string& path);
@@ -101,6 +103,12 @@ class Trainer {
   std::unique_ptr<State> s_;
   std::vector<std::string> columns_;
   double started_ = 0;
+  // The progress display's ETA is per stage (and per resumed stage): the stage on display, the
+  // epoch it was at when it began, when that was (about the previous report's time), and the
+  // previous report's time.
+  std::string shown_stage_;
+  uint32_t stage_first_epoch_ = 0;
+  double stage_started_ = 0, last_report_ = 0;
 };
 
 }  // namespace hilorl
