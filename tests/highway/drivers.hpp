@@ -42,3 +42,48 @@ inline void lane_keeper(const double* o, double lane_width, double* act, double 
 }
 
 }  // namespace drivers
+
+namespace drivers {
+
+// The options' ceiling: a scripted driver over the simulation's own state that does what the
+// four skills would do perfectly. Longitudinally it tracks accelerate's goal (skill_goal_speed's
+// formula at `headway`, in the lane it is in and, while changing, the lane it goes to); every
+// `decide_every` steps, settled on a lane centre, it merges to the neighbour lane whose goal is
+// higher by more than `gain` m/s, among the merges the initiation sets allow.
+struct GoalDriver {
+  double headway = 1.5, gain = 0.2;
+  int decide_every = 3;
+  int target_lane = -1;
+
+  double goal_in(const highway::Sim& sim, int lane) const {
+    const highway::Vehicle& e = sim.ego();
+    const int f = sim.neighbours(0, lane).first;
+    double g = std::min(sim.config().reward_speed_range[1], sim.config().ego_speed_range[1]);
+    if (f >= 0) {
+      const highway::Vehicle& c = sim.vehicles()[f];
+      g = std::min(g, c.speed + (c.x - e.x - 5 - 10 - headway * c.speed) / 2);
+    }
+    return std::max(g, 0.0);
+  }
+  // Drives one policy step; returns StepOut.
+  highway::StepOut step(highway::Sim& sim, uint32_t t) {
+    const highway::Vehicle& e = sim.ego();
+    const double w = sim.config().lane_width;
+    if (target_lane < 0 || t == 0) target_lane = e.lane;
+    if (std::abs(e.y - target_lane * w) < 0.4 && t % decide_every == 0) {
+      const double here = goal_in(sim, e.lane);
+      double best = here + gain;
+      for (uint32_t s : {highway::kMergeLeft, highway::kMergeRight}) {
+        const int lane = e.lane + (s == highway::kMergeLeft ? -1 : 1);
+        if (sim.skill_available(s) && goal_in(sim, lane) > best) best = goal_in(sim, lane), target_lane = lane;
+      }
+    }
+    double goal = goal_in(sim, e.lane);
+    if (e.lane != target_lane) goal = std::min(goal, goal_in(sim, target_lane));
+    const double acc = 2.5 * (goal - e.speed);  // m/s^2, clipped by the action range
+    const double lateral = std::clamp(target_lane * w - e.y, -3.0, 3.0);  // m/s, lateral_speed mode
+    return sim.step(clamp1(acc / sim.config().acceleration_range[1]), lateral / sim.config().lateral_speed_max);
+  }
+};
+
+}  // namespace drivers

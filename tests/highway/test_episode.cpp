@@ -436,6 +436,95 @@ TEST(Skills, StartStatesAndRewardShape) {
   EXPECT_THROW(single.skill_reset(kMergeLeft, 0), std::invalid_argument);
 }
 
+TEST(Skills, AccelerateHeadwayAndLaneHold) {
+  // accelerate_headway is the time gap of accelerate's goal and of its time-gap penalty;
+  // accelerate_holds_lane measures its lane error to the lane it started in, so that drifting
+  // into the next lane (a lane change nobody checked) costs instead of resetting the error.
+  Config c;
+  c.steering_mode = SteeringMode::LateralSpeed;
+  c.accelerate_headway = 1.0;
+  c.accelerate_holds_lane = true;
+  Sim hold(c);
+  c.accelerate_holds_lane = false;
+  Sim nearest(c);
+  for (Sim* sim : {&hold, &nearest}) {
+    sim->skill_reset(kAccelerate, 9);
+    auto& v = sim->vehicles();
+    v.resize(1);
+    v[0].y = 4 * v[0].lane, v[0].heading = 0, v[0].speed = 20;
+    Vehicle f = v[0];
+    f.is_ego = 0, f.speed = 20;
+    f.x = v[0].x + 5 + 40;
+    v.push_back(f);
+    sim->refresh();
+    EXPECT_NEAR(sim->skill_goal_speed(kAccelerate), 20 + (40 - 10 - 1.0 * 20) / 2.0, 1e-9);  // 25
+    double far_r, near_r;
+    bool dn;
+    sim->skill_status(kAccelerate, &far_r, &dn);
+    v[1].x = v[0].x + 5 + 15;  // 0.75 s: a quarter below 1 s, penalty 2 x 0.25 (at 1.5 s it is 2 x 0.5)
+    sim->refresh();
+    EXPECT_NEAR(sim->skill_goal_speed(kAccelerate), 20 + (15 - 10 - 20) / 2.0, 1e-9);  // 12.5
+    sim->skill_status(kAccelerate, &near_r, &dn);
+    // Speed error 5 -> 7.5 (-0.5 -> -0.75), penalty 0 -> 0.5.
+    EXPECT_NEAR(near_r - far_r, -0.25 - 0.5, 1e-9);
+  }
+  // On the free road at 30 m/s, centred on the neighbour lane: the nearest-lane keeper is at its
+  // goal (+1), the lane holder one lane width off (-1) and not done.
+  double r_hold, r_nearest;
+  bool d_hold, d_nearest;
+  for (Sim* sim : {&hold, &nearest}) {
+    auto& v = sim->vehicles();
+    v.resize(1);
+    const int32_t start = v[0].lane, other = start == 0 ? 1 : start - 1;
+    v[0].y = 4 * other, v[0].speed = 30;
+    sim->refresh();
+    EXPECT_EQ(sim->ego().lane, other);
+  }
+  hold.skill_status(kAccelerate, &r_hold, &d_hold);
+  nearest.skill_status(kAccelerate, &r_nearest, &d_nearest);
+  EXPECT_NEAR(r_nearest, 1, 1e-9);
+  EXPECT_NEAR(r_hold, -1, 1e-9);
+  EXPECT_FALSE(d_hold);
+}
+
+TEST(Skills, TheOptionsCeilingInTraffic) {
+  // What the four skills allow in the hilorl preset's traffic when done perfectly (GoalDriver):
+  // nearly no crashes, and the closer headway is worth most of a m/s of mean speed. The learned
+  // options and planners are measured against these numbers (docs/results.md).
+  Config c;
+  c.steering_mode = SteeringMode::LateralSpeed;
+  c.merge_safe_braking = 4;
+  Sim sim(c);
+  auto drive = [&](double headway, bool merges) {
+    double crashed = 0, speed = 0, m[kMetricCount];
+    const int episodes = 200;
+    for (int ep = 0; ep < episodes; ++ep) {
+      sim.reset(1000 + ep);
+      drivers::GoalDriver d;
+      d.headway = headway;
+      if (!merges) d.gain = 1e9;
+      for (uint32_t t = 0; t < c.max_episode_steps(); ++t)
+        if (d.step(sim, t).terminated) break;
+      sim.metrics(m);
+      crashed += m[0], speed += m[1];
+    }
+    return std::pair{crashed / episodes, speed / episodes};
+  };
+  const auto [keep15_crashed, keep15_speed] = drive(1.5, false);
+  const auto [keep10_crashed, keep10_speed] = drive(1.0, false);
+  const auto [merge15_crashed, merge15_speed] = drive(1.5, true);
+  const auto [merge10_crashed, merge10_speed] = drive(1.0, true);
+  for (double x : {keep15_crashed, keep10_crashed, merge15_crashed, merge10_crashed}) EXPECT_LE(x, 0.02);
+  EXPECT_GT(keep10_speed, keep15_speed + 0.4);
+  EXPECT_GT(merge15_speed, keep15_speed + 0.8);  // the merges are worth about a m/s
+  EXPECT_GT(merge10_speed, merge15_speed + 0.5);
+  EXPECT_GE(merge10_speed, 24.3);
+  std::printf("ceiling (200 episodes): lane keeping 1.5 s %.1f %% at %.2f m/s, 1.0 s %.1f %% at %.2f; with merges 1.5 s "
+              "%.1f %% at %.2f, 1.0 s %.1f %% at %.2f\n",
+              100 * keep15_crashed, keep15_speed, 100 * keep10_crashed, keep10_speed, 100 * merge15_crashed, merge15_speed,
+              100 * merge10_crashed, merge10_speed);
+}
+
 TEST(Config, InvalidValuesNameTheKey) {
   auto key_of = [](auto mutate) {
     Config c;

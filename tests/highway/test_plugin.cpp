@@ -133,6 +133,8 @@ TEST(Plugin, BadConfigsNameTheKey) {
                {R"({"reward_speed_range": [30]})", "reward_speed_range"},
                {R"({"offroad_terminal": 1})", "offroad_terminal"},
                {R"({"merge_safe_braking": 0})", "merge_safe_braking"},
+               {R"({"accelerate_headway": 0})", "accelerate_headway"},
+               {R"({"accelerate_holds_lane": "yes"})", "accelerate_holds_lane"},
                {"{not json", "JSON"}};
   for (const auto& c : cases) {
     Env env(c.config);

@@ -94,6 +94,9 @@ void Config::validate() const {
   if (!(perception_distance > 0)) throw ConfigError("perception_distance", "must be > 0");
   need_finite("merge_safe_braking", merge_safe_braking);
   if (!(merge_safe_braking > 0)) throw ConfigError("merge_safe_braking", "must be > 0");
+  need_finite("accelerate_headway", accelerate_headway);
+  if (!(accelerate_headway > 0 && accelerate_headway <= 5)) throw ConfigError("accelerate_headway", "must be in (0, 5] s");
+  need_finite("accelerate_crash_reward", accelerate_crash_reward);
   need_range("overtake_distance_range", overtake_distance_range, false);
   if (overtake_distance_range[0] <= k::kLength)
     throw ConfigError("overtake_distance_range", "must start beyond a car length (5 m)");

@@ -57,6 +57,9 @@ struct Config {
   double speed_limit = 30;
   double perception_distance = 200;
   double merge_safe_braking = 2;  // m/s^2: a merge may start when nobody brakes harder (MOBIL's 2)
+  double accelerate_headway = 1.5;   // s: the time gap accelerate's goal follows a car ahead at
+  bool accelerate_holds_lane = false;  // accelerate's lane error is to its start lane, not the nearest
+  double accelerate_crash_reward = -10;  // accelerate's skill reward on a crash (the other skills': -3)
   // overtake scenario
   double overtake_distance_range[2] = {30, 50};  // initial gap to the slow car, m (centre to centre)
   double overtake_speed_range[2] = {15, 20};     // the slow car's speed, m/s

@@ -41,6 +41,9 @@ const char* const kDefaults = R"({
   "speed_limit": 30,
   "perception_distance": 200,
   "merge_safe_braking": 2,
+  "accelerate_headway": 1.5,
+  "accelerate_holds_lane": false,
+  "accelerate_crash_reward": -10,
   "overtake_distance_range": [30, 50],
   "overtake_speed_range": [15, 20],
   "success_reward": 1.0,
@@ -116,6 +119,9 @@ highway::Config parse(const sdk::Config& c) {
   h.speed_limit = number(c, "speed_limit");
   h.perception_distance = number(c, "perception_distance");
   h.merge_safe_braking = number(c, "merge_safe_braking");
+  h.accelerate_headway = number(c, "accelerate_headway");
+  h.accelerate_holds_lane = boolean(c, "accelerate_holds_lane");
+  h.accelerate_crash_reward = number(c, "accelerate_crash_reward");
   range2(c, "overtake_distance_range", h.overtake_distance_range);
   range2(c, "overtake_speed_range", h.overtake_speed_range);
   h.success_reward = number(c, "success_reward");

@@ -111,7 +111,7 @@ double Sim::skill_goal_speed(uint32_t skill) const {
     if (f >= 0) {
       const double vf = v_[f].speed * std::cos(v_[f].heading);
       const double gap = v_[f].x - e.x - k::kLength;
-      goal = std::min(goal, vf + (gap - 10 - 1.5 * vf) / 2);
+      goal = std::min(goal, vf + (gap - 10 - cfg_.accelerate_headway * vf) / 2);
     }
     return std::max(goal, vmin);
   }
@@ -140,7 +140,8 @@ void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
   if (skill >= kSkillCount) throw std::out_of_range("skill index " + std::to_string(skill) + " out of range (4 skills)");
   const Vehicle& e = v_[0];
   // accelerate / decelerate keep the lane the car is in; merges go to the lane chosen at start.
-  const int32_t lane = (skill == kAccelerate || skill == kDecelerate) ? e.lane : skill_lane_[skill];
+  const bool nearest_lane = skill == kDecelerate || (skill == kAccelerate && !cfg_.accelerate_holds_lane);
+  const int32_t lane = nearest_lane ? e.lane : skill_lane_[skill];
   const double ey = e.y - lane_y(lane);
   const double psi = wrap(e.heading);
   const double forward = e.speed * std::cos(psi);
@@ -161,7 +162,7 @@ void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
     const int32_t f = front_among(0, e.lane_mask);
     if (f >= 0) {
       const double gap = v_[f].x - e.x - k::kLength;
-      r -= 2 * std::min(std::max(1.0 - gap / (1.5 * std::max(forward, 1.0)), 0.0), 1.0);
+      r -= 2 * std::min(std::max(1.0 - gap / (cfg_.accelerate_headway * std::max(forward, 1.0)), 0.0), 1.0);
     }
     // Done only at a settled goal: the free-road speed, or following the car ahead at its speed
     // (goal = its speed at the safe gap). Ending on a transient goal would end the episodes
@@ -177,7 +178,7 @@ void Sim::skill_status(uint32_t skill, double* reward, bool* done) const {
   }
   if (ok) r += 1;
   // accelerate's crash costs more: it is the only skill that drives into traffic at speed.
-  if (crashed_) r = skill == kAccelerate ? -10 : -3, ok = false;
+  if (crashed_) r = skill == kAccelerate ? cfg_.accelerate_crash_reward : -3, ok = false;
   *reward = r;
   // accelerate's episodes end at a settled goal only once it has driven 5 s: a planner leaves it
   // in charge for many volleys, so holding the goal (not overshooting past 30 m/s into the next
