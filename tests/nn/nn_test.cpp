@@ -235,6 +235,41 @@ TEST(NnAdam, WeightDecayAndClipping) {
   EXPECT_NEAR(p1[1], p2[1], 1e-9);
 }
 
+// Same numbers wherever the buffers happen to lie: heap blocks are only 16-byte aligned, and a
+// vectorised reduction that peels up to the first aligned element sums in another order at each
+// offset (runs that allocate differently then drift apart in the last bits, and chaotically).
+template <class S>
+void expect_adam_independent_of_alignment(int n) {
+  nn::Rng rng(5);
+  std::vector<S> p0(n), g0(n);
+  for (int i = 0; i < n; ++i) p0[i] = static_cast<S>(rng.normal()), g0[i] = static_cast<S>(3 * rng.normal());
+  std::vector<S> first;
+  double first_norm = 0;
+  for (int offset = 0; offset < 16; ++offset) {
+    std::vector<S> pb(n + 16), gb(n + 16);
+    S* p = pb.data() + offset;
+    S* g = gb.data() + offset;
+    std::copy(p0.begin(), p0.end(), p);
+    nn::Adam<S> opt(n, {.lr = 0.01, .weight_decay = 0.001, .max_grad_norm = 0.5});
+    double norm = 0;
+    for (int step = 0; step < 3; ++step) {
+      for (int i = 0; i < n; ++i) g[i] = g0[i] * static_cast<S>(step + 1);
+      norm = opt.step(p, g);
+    }
+    if (offset == 0) {
+      first.assign(p, p + n), first_norm = norm;
+      continue;
+    }
+    EXPECT_EQ(norm, first_norm) << "offset " << offset;
+    for (int i = 0; i < n; ++i) ASSERT_EQ(p[i], first[i]) << "offset " << offset << " element " << i;
+  }
+}
+
+TEST(NnAdam, TheSameNumbersAtEveryBufferAlignment) {
+  expect_adam_independent_of_alignment<double>(1003);
+  expect_adam_independent_of_alignment<float>(1003);
+}
+
 TEST(NnNorm, MatchesDirectStatisticsAndClips) {
   nn::Rng rng(1);
   const int d = 3;

@@ -348,14 +348,16 @@ S mse_loss(const S* y, const S* t, size_t n, S* dy, S scale) {
 
 // ---------------------------------------------------------------- Adam
 template <class S>
-Adam<S>::Adam(size_t n, AdamConfig cfg) : cfg_(cfg), m_(n, S(0)), v_(n, S(0)) {}
+Adam<S>::Adam(size_t n, AdamConfig cfg) : cfg_(cfg), m_(n, S(0)), v_(n, S(0)), p_(n), g_(n) {}
 
 template <class S>
 double Adam<S>::step(S* params, const S* grads) {
   using Arr = Eigen::Array<S, Eigen::Dynamic, 1>;
   const Eigen::Index n = static_cast<Eigen::Index>(m_.size());
-  Eigen::Map<Arr> p(params, n), m(m_.data(), n), v(v_.data(), n);
-  Eigen::Map<const Arr> g(grads, n);
+  std::copy(params, params + n, p_.data());
+  std::copy(grads, grads + n, g_.data());
+  Eigen::Map<Arr, Eigen::AlignedMax> p(p_.data(), n), m(m_.data(), n), v(v_.data(), n);
+  Eigen::Map<const Arr, Eigen::AlignedMax> g(g_.data(), n);
   const double norm = std::sqrt(g.template cast<double>().square().sum());
   S gscale = S(1);
   if (cfg_.max_grad_norm > 0 && norm > cfg_.max_grad_norm) gscale = static_cast<S>(cfg_.max_grad_norm / (norm + 1e-12));
@@ -375,6 +377,7 @@ double Adam<S>::step(S* params, const S* grads) {
     v = b2 * v + (S(1) - b2) * g.square();
   }
   p -= step * m / (v.sqrt() * inv_sqrt_bc2 + eps);
+  std::copy(p_.data(), p_.data() + n, params);
   return norm;
 }
 

@@ -164,6 +164,10 @@ class Adam {
  private:
   AdamConfig cfg_;
   AlignedVector<S> m_, v_;
+  // The step works on aligned copies of the caller's parameters and gradients: vectorised code
+  // peels up to the first aligned element and computes those in scalar code, so on the caller's
+  // buffers (heap blocks are only 16-byte aligned) the numbers would depend on where they lie.
+  AlignedVector<S> p_, g_;
   uint64_t t_ = 0;
 };
 
