@@ -62,14 +62,15 @@ json env_preset(const std::string& env_id) {
     })");
   if (env_id == "env.highway")
     return json::parse(R"({
-      "env": {"id": "env.highway", "config": {"steering_mode": "lateral_speed", "normalize_reward": false, "collision_reward": -10,
-                                            "right_lane_reward": 0, "merge_safe_braking": 4}},
+      "env": {"id": "env.highway", "config": {"steering_mode": "lateral_speed", "normalize_reward": false, "collision_reward": -7,
+                                            "right_lane_reward": 0, "merge_safe_braking": 4,
+                                            "accelerate_headway": 1.0, "accelerate_holds_lane": true}},
       "volley": 3,
       "planner": {"config": {"depth": 7, "temperature_decay": 0.96, "temperature_min": 0.05, "restart_at_min": false}},
       "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "gamma": 0.99, "actor_lr": 0.0005, "critic_lr": 0.0005, "buffer_size": 50000}},
       "pretrain": {"steps": 60000, "episode_steps": 60, "eval_every": 3000, "success": 0.9},
-      "planner_training": {"epochs": 40, "episodes": 16},
-      "joint": {"epochs": 20, "episodes": 8, "reset_replay": true},
+      "planner_training": {"epochs": 60, "episodes": 32},
+      "joint": {"epochs": 20, "episodes": 16, "reset_replay": true},
       "eval": {"episodes": 500},
       "automaton": {"traces": 2000}
     })");
