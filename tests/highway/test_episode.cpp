@@ -487,6 +487,33 @@ TEST(Skills, AccelerateHeadwayAndLaneHold) {
   EXPECT_FALSE(d_hold);
 }
 
+TEST(Skills, CrashRewards) {
+  // A crash pays accelerate_crash_reward to accelerate (default -10) and -3 to the other skills.
+  for (double crash : {-10.0, -100.0}) {
+    Config c;
+    c.accelerate_crash_reward = crash;
+    Sim sim(c);
+    sim.skill_reset(kAccelerate, 9);
+    auto& v = sim.vehicles();
+    v.resize(1);
+    Vehicle f = v[0];
+    f.is_ego = 0, f.speed = 0, f.x = v[0].x + 3;  // overlapping the ego
+    v.push_back(f);
+    sim.refresh();
+    EXPECT_TRUE(sim.step(0, 0).terminated);
+    ASSERT_TRUE(sim.episode_crashed());
+    double r;
+    bool done = true;
+    sim.skill_status(kAccelerate, &r, &done);
+    EXPECT_EQ(r, crash);
+    EXPECT_FALSE(done);
+    for (uint32_t k : {kDecelerate, kMergeLeft, kMergeRight}) {
+      sim.skill_status(k, &r, &done);
+      EXPECT_EQ(r, -3) << skill_name(k);
+    }
+  }
+}
+
 TEST(Skills, TheOptionsCeilingInTraffic) {
   // What the four skills allow in the hilorl preset's traffic when done perfectly (GoalDriver):
   // nearly no crashes, and the closer headway is worth most of a m/s of mean speed. The learned
