@@ -58,7 +58,15 @@ std::string fmt(double v) {
 }
 
 constexpr uint32_t kStateMagic = 0x54534C48;  // "HLST"
-constexpr uint32_t kStateVersion = 2;
+constexpr uint32_t kStateVersion = 2;  // 2 added pretrain.keep_best's state; 1 still reads
+
+uint32_t read_state_header(sdk::Reader& r) {
+  if (r.get<uint32_t>() != kStateMagic) r.fail("not a hilorl checkpoint (bad magic)");
+  const uint32_t v = r.get<uint32_t>();
+  if (v < 1 || v > kStateVersion)
+    r.fail("unsupported format version " + std::to_string(v) + " (this build reads 1 to " + std::to_string(kStateVersion) + ")");
+  return v;
+}
 
 }  // namespace
 
@@ -85,7 +93,7 @@ struct Trainer::State {
   std::vector<uint8_t> best_policy;
 };
 
-Trainer::State Trainer::read_state(sdk::Reader& r) {
+Trainer::State Trainer::read_state(sdk::Reader& r, uint32_t version) {
   State s;
   s.stage = r.get_string();
   s.epoch = r.get<uint32_t>();
@@ -96,9 +104,11 @@ Trainer::State Trainer::read_state(sdk::Reader& r) {
   s.rng = r.get<uint64_t>();
   uint64_t rows = r.get<uint64_t>();
   for (uint64_t i = 0; i < rows; ++i) s.rows.push_back(r.get_string());
-  s.best_success = r.get<double>();
-  s.best_epoch = r.get<uint32_t>();
-  s.best_policy = r.get_vector<uint8_t>();
+  if (version >= 2) {
+    s.best_success = r.get<double>();
+    s.best_epoch = r.get<uint32_t>();
+    s.best_policy = r.get_vector<uint8_t>();
+  }
   return s;
 }
 
@@ -589,7 +599,7 @@ void Trainer::load_checkpoint(const std::string& path) {
   std::vector<uint8_t> payload = open_checkpoint(read_file(path), path);
   try {
     sdk::Reader r(payload.data(), payload.size(), path);
-    r.expect_magic(kStateMagic, kStateVersion);
+    const uint32_t version = read_state_header(r);
     std::string saved_config = r.get_string();
     // The worker count does not change results (rollouts are seeded per episode), so it may differ.
     nlohmann::json a = nlohmann::json::parse(saved_config), b = opt_.config;
@@ -597,7 +607,7 @@ void Trainer::load_checkpoint(const std::string& path) {
     b.erase("workers");
     if (a != b)
       throw Error(path + ": the checkpoint was written with a different config (see " + opt_.out_dir + "/config.json)");
-    State s = read_state(r);
+    State s = read_state(r, version);
     load_components(r, path);
     *s_ = std::move(s);
   } catch (const sdk::Error& e) {
@@ -631,9 +641,9 @@ void Trainer::load_from_run(const std::string& run_dir) {
   std::vector<uint8_t> payload = open_checkpoint(read_file(path), path);
   try {
     sdk::Reader r(payload.data(), payload.size(), path);
-    r.expect_magic(kStateMagic, kStateVersion);
+    const uint32_t version = read_state_header(r);
     r.get_string();  // its config: this run's replaces it
-    const State s = read_state(r);
+    const State s = read_state(r, version);
     if (s.stage != "done") throw Error(path + ": the run has not finished (stage '" + s.stage + "'); fine-tune from a trained run");
     load_components(r, path);
   } catch (const sdk::Error& e) {
@@ -655,11 +665,15 @@ std::unique_ptr<Trainer> Trainer::open_run(const Registry& registry, const std::
   o.out_dir = run_dir;
   o.resume = true;
   std::vector<uint8_t> ck = open_checkpoint(read_file(run_dir + "/checkpoint.bin"), run_dir + "/checkpoint.bin");
-  sdk::Reader r(ck.data(), ck.size(), run_dir);
-  r.expect_magic(kStateMagic, kStateVersion);
-  r.get_string();  // the config, checked against config.json by the load
-  read_state(r);
-  o.flat = r.get<uint8_t>() != 0;
+  try {
+    sdk::Reader r(ck.data(), ck.size(), run_dir);
+    const uint32_t version = read_state_header(r);
+    r.get_string();  // the config, checked against config.json by the load
+    read_state(r, version);
+    o.flat = r.get<uint8_t>() != 0;
+  } catch (const sdk::Error& e) {
+    throw Error(e.what());
+  }
   if (workers > 0) o.config["workers"] = workers;
   return std::make_unique<Trainer>(registry, o);
 }

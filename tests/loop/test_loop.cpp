@@ -185,8 +185,41 @@ TEST(Loop, TruncatedOrCorruptedCheckpointIsAnErrorThatSaysSo) {
   expect_error(std::vector<uint8_t>(100, 7), "not a hilorl checkpoint");
   // The good checkpoint still loads and evaluates.
   write_file_atomic(ck, good.data(), good.size());
-  auto t = Trainer::open_run(registry(), d, 2);
-  EXPECT_EQ(t->evaluate(5).episodes, 5u);
+  const EvalReport now = Trainer::open_run(registry(), d, 2)->evaluate(5);
+  EXPECT_EQ(now.episodes, 5u);
+  // A run written before pretrain.keep_best (state format 1: no best-policy fields after the
+  // metrics rows) still opens, with the same components.
+  {
+    const std::vector<uint8_t> payload = open_checkpoint(good, ck);
+    sdk::Reader r(payload.data(), payload.size(), ck);
+    r.get<uint32_t>(), r.get<uint32_t>();
+    size_t at = 8;
+    for (int i = 0; i < 2; ++i) at += 8 + r.get_string().size();  // config, stage
+    r.get<uint32_t>(), r.get<uint32_t>(), at += 8;                 // epoch, skill
+    for (int i = 0; i < 4; ++i) r.get<uint64_t>(), at += 8;        // skill steps, env steps, episodes, rng
+    const uint64_t rows = r.get<uint64_t>();
+    at += 8;
+    for (uint64_t i = 0; i < rows; ++i) at += 8 + r.get_string().size();
+    r.get<double>(), r.get<uint32_t>();
+    const size_t best = 8 + 4 + 8 + r.get_vector<uint8_t>().size();
+    std::vector<uint8_t> v1(payload.begin(), payload.begin() + at);
+    v1[4] = 1, v1[5] = v1[6] = v1[7] = 0;
+    v1.insert(v1.end(), payload.begin() + at + best, payload.end());
+    const std::vector<uint8_t> file = seal_checkpoint(v1);
+    write_file_atomic(ck, file.data(), file.size());
+    const EvalReport old = Trainer::open_run(registry(), d, 2)->evaluate(5);
+    EXPECT_EQ(old.metrics.at("success").mean, now.metrics.at("success").mean);
+    EXPECT_EQ(old.ret.mean, now.ret.mean);
+    v1[4] = 3;  // a format from a newer build
+    const std::vector<uint8_t> newer = seal_checkpoint(v1);
+    write_file_atomic(ck, newer.data(), newer.size());
+    try {
+      Trainer::open_run(registry(), d, 2);
+      ADD_FAILURE() << "no error for format 3";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("unsupported format version 3 (this build reads 1 to 2)"), std::string::npos) << e.what();
+    }
+  }
   fs::remove_all(d);
 }
 

@@ -87,7 +87,7 @@ class Trainer {
   EvalReport evaluate_flat(uint32_t episodes);
   void save_checkpoint();
   void load_checkpoint(const std::string& path);
-  static State read_state(sdk::Reader& r);
+  static State read_state(sdk::Reader& r, uint32_t version);
   void load_components(sdk::Reader& r, const std::string& path);
   void load_from_run(const std::string& run_dir);
   void add_row(const std::string& stage, uint32_t epoch, const std::map<std::string, double>& values);
