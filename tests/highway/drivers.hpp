@@ -46,25 +46,17 @@ inline void lane_keeper(const double* o, double lane_width, double* act, double 
 namespace drivers {
 
 // The options' ceiling: a scripted driver over the simulation's own state that does what the
-// four skills would do perfectly. Longitudinally it tracks accelerate's goal (skill_goal_speed's
-// formula at `headway`, in the lane it is in and, while changing, the lane it goes to); every
+// four skills would do perfectly. Longitudinally it tracks accelerate's goal (Sim::accelerate_goal
+// at the config's accelerate_headway, in the lane it is in and, while changing, the lane it goes to); every
 // `decide_every` steps, settled on a lane centre, it merges to the neighbour lane whose goal is
 // higher by more than `gain` m/s, among the merges the initiation sets allow.
 struct GoalDriver {
-  double headway = 1.5, gain = 0.2;
+  double gain = 0.2;
   int decide_every = 3;
   int target_lane = -1;
 
-  double goal_in(const highway::Sim& sim, int lane) const {
-    const highway::Vehicle& e = sim.ego();
-    const int f = sim.neighbours(0, lane).first;
-    double g = std::min(sim.config().reward_speed_range[1], sim.config().ego_speed_range[1]);
-    if (f >= 0) {
-      const highway::Vehicle& c = sim.vehicles()[f];
-      g = std::min(g, c.speed + (c.x - e.x - 5 - 10 - headway * c.speed) / 2);
-    }
-    return std::max(g, 0.0);
-  }
+  // accelerate's goal behind the car ahead in `lane`.
+  double goal_in(highway::Sim& sim, int lane) const { return sim.accelerate_goal(sim.neighbours(0, lane).first); }
   // Drives one policy step; returns StepOut.
   highway::StepOut step(highway::Sim& sim, uint32_t t) {
     const highway::Vehicle& e = sim.ego();

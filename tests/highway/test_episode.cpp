@@ -521,14 +521,14 @@ TEST(Skills, TheOptionsCeilingInTraffic) {
   Config c;
   c.steering_mode = SteeringMode::LateralSpeed;
   c.merge_safe_braking = 4;
-  Sim sim(c);
   auto drive = [&](double headway, bool merges) {
+    c.accelerate_headway = headway;
+    Sim sim(c);
     double crashed = 0, speed = 0, m[kMetricCount];
     const int episodes = 200;
     for (int ep = 0; ep < episodes; ++ep) {
       sim.reset(1000 + ep);
       drivers::GoalDriver d;
-      d.headway = headway;
       if (!merges) d.gain = 1e9;
       for (uint32_t t = 0; t < c.max_episode_steps(); ++t)
         if (d.step(sim, t).terminated) break;

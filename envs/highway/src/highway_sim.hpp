@@ -148,6 +148,7 @@ class Sim {
   double ego_lateral_steering_tan() const;  // lateral_speed mode: steering for the held command
   bool ego_on_road() const;
   double skill_goal_speed(uint32_t skill) const;  // m/s: the speed term's goal of a skill now
+  double accelerate_goal(int32_t front) const;     // m/s: accelerate's goal behind car `front` (-1: none)
   bool episode_crashed() const { return crashed_; }
   uint32_t steps() const { return steps_; }
   void set_profiling(bool on) { profiling_ = on; }

@@ -98,23 +98,25 @@ void Sim::skill_reset(uint32_t skill, uint64_t seed) {
   start_lane_ = static_cast<int32_t>(rng_.below(static_cast<uint32_t>(lanes)));
 }
 
+double Sim::accelerate_goal(int32_t front) const {
+  // The highest safe speed: the top of the reward range, capped behind the car ahead so that it
+  // is closed on at most (gap - safe gap) / 2 s faster than its speed (safe gap: 10 m +
+  // accelerate_headway). An option that runs into the car ahead is useless to a planner that
+  // decides once a volley.
+  const Vehicle& e = v_[0];
+  double goal = std::min(cfg_.reward_speed_range[1], cfg_.ego_speed_range[1]);
+  if (front >= 0) {
+    const double vf = v_[front].speed * std::cos(v_[front].heading);
+    const double gap = v_[front].x - e.x - k::kLength;
+    goal = std::min(goal, vf + (gap - 10 - cfg_.accelerate_headway * vf) / 2);
+  }
+  return std::max(goal, cfg_.ego_speed_range[0]);
+}
+
 double Sim::skill_goal_speed(uint32_t skill) const {
   const Vehicle& e = v_[0];
-  const double vmax = cfg_.ego_speed_range[1], vmin = cfg_.ego_speed_range[0];
-  if (skill == kAccelerate) {
-    // The highest safe speed: the top of the reward range, capped near a car ahead so that it is
-    // closed on at most (gap - safe gap) / 2 s faster than its speed (safe gap: 10 m + 1.5 s, the
-    // traffic's IDM headway). An option that runs into the car ahead is useless to a planner
-    // that decides once a volley; one that follows at 1 s is one the planner brakes for.
-    double goal = std::min(cfg_.reward_speed_range[1], vmax);
-    const int32_t f = front_among(0, e.lane_mask);
-    if (f >= 0) {
-      const double vf = v_[f].speed * std::cos(v_[f].heading);
-      const double gap = v_[f].x - e.x - k::kLength;
-      goal = std::min(goal, vf + (gap - 10 - cfg_.accelerate_headway * vf) / 2);
-    }
-    return std::max(goal, vmin);
-  }
+  const double vmin = cfg_.ego_speed_range[0];
+  if (skill == kAccelerate) return accelerate_goal(front_among(0, e.lane_mask));
   if (skill == kDecelerate) {
     double goal = cfg_.reward_speed_range[0];
     const int32_t f = front_among(0, e.lane_mask);
