@@ -58,7 +58,7 @@ std::string fmt(double v) {
 }
 
 constexpr uint32_t kStateMagic = 0x54534C48;  // "HLST"
-constexpr uint32_t kStateVersion = 2;  // 2 added pretrain.keep_best's state; 1 still reads
+constexpr uint32_t kStateVersion = 2;  // 2 added the kept best state; 1 still reads
 
 uint32_t read_state_header(sdk::Reader& r) {
   if (r.get<uint32_t>() != kStateMagic) r.fail("not a hilorl checkpoint (bad magic)");
@@ -87,10 +87,11 @@ struct Trainer::State {
   uint64_t env_steps = 0, episodes = 0;
   uint64_t rng = 0;
   std::vector<std::string> rows;   // the metrics CSV, without its header
-  // pretrain.keep_best: the current skill's best evaluation so far and its policy (with replay).
-  double best_success = -1;
+  // The stage's best evaluation so far and what scored it (empty: nothing kept yet):
+  // pretrain.keep_best keeps the skill's policy, model selection a snapshot().
+  double best_score = 0;
   uint32_t best_epoch = 0;
-  std::vector<uint8_t> best_policy;
+  std::vector<uint8_t> best;
 };
 
 Trainer::State Trainer::read_state(sdk::Reader& r, uint32_t version) {
@@ -105,9 +106,9 @@ Trainer::State Trainer::read_state(sdk::Reader& r, uint32_t version) {
   uint64_t rows = r.get<uint64_t>();
   for (uint64_t i = 0; i < rows; ++i) s.rows.push_back(r.get_string());
   if (version >= 2) {
-    s.best_success = r.get<double>();
+    s.best_score = r.get<double>();
     s.best_epoch = r.get<uint32_t>();
-    s.best_policy = r.get_vector<uint8_t>();
+    s.best = r.get_vector<uint8_t>();
   }
   return s;
 }
@@ -126,7 +127,8 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
   s_->rng = Rng::derive(cfg["seed"], 4);
   columns_ = {"stage", "epoch", "env_steps", "episodes", "mean_return", "mean_length", "success"};
   for (const auto& m : h_->metric_names()) columns_.push_back("m_" + m);
-  for (const char* c : {"skill_success", "policy_loss", "value_loss", "entropy", "approx_kl", "temperature", "critic_loss"})
+  for (const char* c : {"skill_success", "policy_loss", "value_loss", "entropy", "approx_kl", "temperature", "critic_loss",
+                        "val_return", "val_success"})
     columns_.push_back(c);
   fs::create_directories(opt_.out_dir);
   std::string ckpt = opt_.out_dir + "/checkpoint.bin";
@@ -144,7 +146,21 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
       s_->stage = "planner";
     }
   }
+  if (!opt_.flat)
+    for (const char* stage : {"planner_training", "joint"}) check_selection(stage);
   started_ = stage_started_ = last_report_ = now_seconds();
+}
+
+// Up front, so that a typo does not surface only after pre-training.
+void Trainer::check_selection(const std::string& stage) const {
+  const auto& sel = opt_.config[stage]["select"];
+  const std::string key = stage + ".select", by = sel["by"];
+  if (sel["every"].get<uint32_t>() == 0) throw Error("config key '" + key + ".every' must be at least 1");
+  if (by != "return" && by != "success")
+    throw Error("config key '" + key + ".by' must be \"return\" or \"success\", got \"" + by + "\"");
+  if (by == "success" && sel["episodes"].get<uint32_t>() > 0 && h_->success_metric() < 0)
+    throw Error("config key '" + key + ".by' is \"success\", but " + opt_.config["env"]["id"].get<std::string>() +
+                " has no success metric");
 }
 
 Trainer::~Trainer() = default;
@@ -255,8 +271,8 @@ void Trainer::pretrain() {
       double success = skill_success(k, eval_eps);
       reached = success >= target;
       ++s_->epoch;
-      if (keep_best && !reached && success >= s_->best_success)
-        s_->best_success = success, s_->best_epoch = s_->epoch, s_->best_policy = pol.save(HLR_POLICY_SAVE_REPLAY);
+      if (keep_best && !reached && (s_->best.empty() || success >= s_->best_score))
+        s_->best_score = success, s_->best_epoch = s_->epoch, s_->best = pol.save(HLR_POLICY_SAVE_REPLAY);
       std::map<std::string, double> m{{"skill_success", success}};
       if (n_upd) m["critic_loss"] = critic_loss / n_upd;
       add_row(stage, s_->epoch, m);
@@ -267,14 +283,14 @@ void Trainer::pretrain() {
     if (!reached && opt_.progress)
       std::fprintf(stderr, "note: skill '%s' did not reach success %.2f within %llu steps\n", h_->option_names()[k].c_str(),
                    target, static_cast<unsigned long long>(budget));
-    if (!reached && !s_->best_policy.empty() && s_->best_epoch != s_->epoch) {
+    if (!reached && !s_->best.empty() && s_->best_epoch != s_->epoch) {
       // The last evaluation was not the best: the pool gets the policy that evaluated best.
-      pol.load(s_->best_policy);
+      pol.load(s_->best);
       if (opt_.progress)
         std::fprintf(stderr, "note: skill '%s' keeps its evaluation %u of %u (success %.3f)\n", h_->option_names()[k].c_str(),
-                     s_->best_epoch, s_->epoch, s_->best_success);
+                     s_->best_epoch, s_->epoch, s_->best_score);
     }
-    s_->best_success = -1, s_->best_epoch = 0, s_->best_policy.clear();
+    s_->best_score = 0, s_->best_epoch = 0, s_->best.clear();
     if (s_->skill + 1 < h_->option_count()) {
       // Save with the next skill as the resume point.
       ++s_->skill;
@@ -350,6 +366,12 @@ void Trainer::train_planner(bool joint) {
     h_->sync_replicas(true);
   }
   const int sm = h_->success_metric();
+  // Model selection: every select.every epochs the components are evaluated on select.episodes
+  // validation episodes (seeded apart from the evaluation's, the same ones each time) and the
+  // stage ends with those that scored best rather than the last.
+  // (check_selection has vetted the keys.)
+  const uint32_t select_eps = sc["select"]["episodes"], select_every = sc["select"]["every"];
+  const std::string select_by = sc["select"]["by"];
   for (; s_->epoch < epochs; ++s_->epoch) {
     check_interrupt();
     const uint64_t base = Rng::derive(cfg["seed"], joint ? 30 : 20) + uint64_t(s_->epoch) * episodes;
@@ -400,6 +422,14 @@ void Trainer::train_planner(bool joint) {
       m["temperature"] = sched.temperature;
     }
     h_->sync_replicas(joint);
+    if (select_eps && ((s_->epoch + 1) % select_every == 0 || s_->epoch + 1 == epochs)) {
+      const EvalReport v = evaluate_on(Rng::derive(cfg["seed"], 998), select_eps);
+      m["val_return"] = v.ret.mean;
+      if (sm >= 0) m["val_success"] = v.metrics.at(h_->metric_names()[sm]).mean;
+      const double score = select_by == "return" ? m["val_return"] : m["val_success"];
+      if (s_->best.empty() || score >= s_->best_score)  // the later of equals: more trained
+        s_->best_score = score, s_->best_epoch = s_->epoch + 1, s_->best = snapshot();
+    }
     add_row(stage, s_->epoch + 1, m);
     report(stage, s_->epoch + 1, epochs, m);
     if (s_->epoch + 1 < epochs) {
@@ -408,6 +438,31 @@ void Trainer::train_planner(bool joint) {
       --s_->epoch;
     }
   }
+  if (!s_->best.empty()) {
+    if (s_->best_epoch != epochs) {
+      restore(s_->best);
+      if (opt_.progress)
+        std::fprintf(stderr, "note: %s keeps epoch %u of %u (validation %s %.3f)\n", stage.c_str(), s_->best_epoch, epochs,
+                     select_by.c_str(), s_->best_score);
+    }
+    s_->best_score = 0, s_->best_epoch = 0, s_->best.clear();
+  }
+}
+
+// The state a stage would end in if it stopped now: the core's (critic, optimisers, PPO's RNG)
+// and every component's, as a checkpoint holds them.
+std::vector<uint8_t> Trainer::snapshot() {
+  sdk::Writer w;
+  w.put(s_->rng);
+  save_components(w);
+  return w.bytes;
+}
+
+void Trainer::restore(const std::vector<uint8_t>& snap) {
+  sdk::Reader r(snap.data(), snap.size(), "the kept state");
+  s_->rng = r.get<uint64_t>();
+  load_components(r, "the kept state");
+  h_->sync_replicas(true);
 }
 
 // ------------------------------------------------------------------ the flat baseline
@@ -488,10 +543,14 @@ EvalReport Trainer::evaluate_flat(uint32_t episodes) {
 
 EvalReport Trainer::evaluate(uint32_t episodes) {
   if (flat_) return evaluate_flat(episodes);
+  return evaluate_on(Rng::derive(opt_.config["seed"], 999), episodes);
+}
+
+EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes) {
   VolleyParams vp;
   vp.volley = opt_.config["volley"];
   double t0 = now_seconds();
-  std::vector<Episode> eps = run_volley_episodes(*h_, Rng::derive(opt_.config["seed"], 999), episodes, VolleyMode::evaluate, vp);
+  std::vector<Episode> eps = run_volley_episodes(*h_, first_seed, episodes, VolleyMode::evaluate, vp);
   EvalReport rep;
   rep.episodes = episodes;
   std::vector<double> rets, lens;
@@ -577,9 +636,15 @@ void Trainer::save_checkpoint() {
   w.put(s_->rng);
   w.put<uint64_t>(s_->rows.size());
   for (const auto& r : s_->rows) w.put_string(r);
-  w.put(s_->best_success);
+  w.put(s_->best_score);
   w.put(s_->best_epoch);
-  w.put_vector(s_->best_policy);
+  w.put_vector(s_->best);
+  save_components(w);
+  std::vector<uint8_t> file = seal_checkpoint(w.bytes);
+  write_file_atomic(opt_.out_dir + "/checkpoint.bin", file.data(), file.size());
+}
+
+void Trainer::save_components(sdk::Writer& w) {
   w.put<uint8_t>(flat_ ? 1 : 0);
   if (flat_) {
     w.put_vector(flat_->save(HLR_POLICY_SAVE_REPLAY));
@@ -591,8 +656,6 @@ void Trainer::save_checkpoint() {
   }
   w.put<uint32_t>(h_->option_count());
   for (auto& o : h_->master().options) w.put_vector(o->save(HLR_POLICY_SAVE_REPLAY));
-  std::vector<uint8_t> file = seal_checkpoint(w.bytes);
-  write_file_atomic(opt_.out_dir + "/checkpoint.bin", file.data(), file.size());
 }
 
 void Trainer::load_checkpoint(const std::string& path) {

@@ -129,16 +129,92 @@ TEST(Loop, PreTrainingKeepsTheBestEvaluatedPolicy) {
   EXPECT_TRUE(some_skill_peaked_early);  // else the test could not tell the two apart
 }
 
+// The CSV's rows, each split into cells, and the header's column index of `name`.
+std::vector<std::vector<std::string>> csv_rows(const std::string& path, const std::string& name, size_t& col) {
+  std::istringstream csv(slurp(path));
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(csv, line);) {
+    std::vector<std::string> cells;
+    std::istringstream r(line);
+    for (std::string c; std::getline(r, c, ',');) cells.push_back(c);
+    if (line.back() == ',') cells.emplace_back();
+    rows.push_back(cells);
+  }
+  col = std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin();
+  rows.erase(rows.begin());
+  return rows;
+}
+
+TEST(Loop, ModelSelectionEndsAStageWithItsBestValidatedComponents) {
+  // Validated every second epoch in both stages: each stage ends with the components of its
+  // best validation (the later of equals), which is the state a run cut short at that epoch
+  // ends with. So the selecting run's evaluation is that shorter run's.
+  const std::vector<std::string> sel = {"planner_training.epochs=8", "joint.epochs=6",          "planner_training.select.episodes=10",
+                                        "joint.select.episodes=10",  "planner_training.select.every=2", "joint.select.every=2"};
+  std::string a = tmpdir("select");
+  Trainer(registry(), small(a, sel)).run();
+  size_t col = 0;
+  const auto rows = csv_rows(a + "/metrics.csv", "val_return", col);
+  std::map<std::string, std::pair<uint32_t, double>> best;  // stage -> (epoch, score)
+  std::map<std::string, uint32_t> validated;
+  for (const auto& r : rows) {
+    if (r[0] != "planner" && r[0] != "joint") continue;
+    ASSERT_LT(col, r.size());
+    const uint32_t epoch = std::stoul(r[1]);
+    EXPECT_EQ(r[col].empty(), epoch % 2 != 0) << r[0] << " epoch " << epoch;
+    if (r[col].empty()) continue;
+    ++validated[r[0]];
+    const double v = std::stod(r[col]);
+    if (!best.count(r[0]) || v >= best[r[0]].second) best[r[0]] = {epoch, v};
+  }
+  EXPECT_EQ(validated["planner"], 4u);
+  EXPECT_EQ(validated["joint"], 3u);
+  const uint32_t pe = best["planner"].first, je = best["joint"].first;
+  // The planner stage's choice, then the joint stage's from there.
+  std::vector<std::string> cut = sel;
+  cut[0] = "planner_training.epochs=" + std::to_string(pe);
+  cut[1] = "joint.epochs=" + std::to_string(je);
+  std::string b = tmpdir("select-cut");
+  Trainer(registry(), small(b, cut)).run();
+  auto ea = nlohmann::json::parse(slurp(a + "/eval.json")), eb = nlohmann::json::parse(slurp(b + "/eval.json"));
+  EXPECT_EQ(ea["metrics"], eb["metrics"]);
+  EXPECT_EQ(ea["mean_return"], eb["mean_return"]);
+  // Not vacuous: some stage kept an earlier epoch than its last.
+  EXPECT_TRUE(pe < 8 || je < 6) << "planner kept " << pe << ", joint " << je;
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(Loop, ModelSelectionConfigErrorsNameTheKey) {
+  // Named when the trainer is made, before any stage runs.
+  auto message = [](std::vector<std::string> sets) {
+    std::string d = tmpdir("select-bad");
+    try {
+      Trainer(registry(), small(d, sets));
+    } catch (const Error& e) {
+      fs::remove_all(d);
+      return std::string(e.what());
+    }
+    fs::remove_all(d);
+    return std::string("no error");
+  };
+  EXPECT_EQ(message({"joint.select.episodes=5", "joint.select.by=speed"}),
+            "config key 'joint.select.by' must be \"return\" or \"success\", got \"speed\"");
+  EXPECT_EQ(message({"planner_training.select.every=0"}), "config key 'planner_training.select.every' must be at least 1");
+}
+
 TEST(Loop, InterruptThenResumeIsBitForBit) {
-  // Interrupted in the planner stage, and in pre-training while a best-evaluated policy is kept
-  // (go_to_b has peaked at its second-to-last evaluation, see the test above).
+  // Interrupted in the planner stage, in pre-training while a best-evaluated policy is kept
+  // (go_to_b has peaked at its second-to-last evaluation, see the test above), and in the joint
+  // stage while model selection holds a kept state.
   const std::vector<std::string> keeping = {"pretrain.eval_every=250", "pretrain.eval_episodes=5", "pretrain.success=2"};
   struct Cut {
     const char* stage;
     uint32_t epoch;
     std::vector<std::string> sets;
   };
-  for (const Cut& at : {Cut{"planner", 2, {}}, Cut{"pretrain/go_to_b", 5, keeping}}) {
+  const std::vector<std::string> selecting = {"joint.epochs=5", "joint.select.episodes=10", "joint.select.every=2"};
+  for (const Cut& at : {Cut{"planner", 2, {}}, Cut{"pretrain/go_to_b", 5, keeping}, Cut{"joint", 3, selecting}}) {
     std::string ref = tmpdir("ref"), cut = tmpdir("cut");
     Trainer(registry(), small(ref, at.sets)).run();
     std::atomic<bool> stop{false};

@@ -85,15 +85,20 @@ class Trainer {
   void train_planner(bool joint);
   void train_flat();
   EvalReport evaluate_flat(uint32_t episodes);
+  EvalReport evaluate_on(uint64_t first_seed, uint32_t episodes);
+  std::vector<uint8_t> snapshot();
+  void restore(const std::vector<uint8_t>& snap);
   void save_checkpoint();
   void load_checkpoint(const std::string& path);
   static State read_state(sdk::Reader& r, uint32_t version);
+  void save_components(sdk::Writer& w);
   void load_components(sdk::Reader& r, const std::string& path);
   void load_from_run(const std::string& run_dir);
   void add_row(const std::string& stage, uint32_t epoch, const std::map<std::string, double>& values);
   void write_pool();
   void load_pool(const std::string& dir);
   void check_interrupt() const;
+  void check_selection(const std::string& stage) const;
   void report(const std::string& stage, uint32_t epoch, uint32_t epochs, const std::map<std::string, double>& m);
 
   const Registry& registry_;
