@@ -24,9 +24,9 @@ const json& run_defaults() {
       "updates_per_step": 1,
       "keep_best": false
     },
-    "planner_training": {"epochs": 30, "episodes": 16, "select": {"episodes": 0, "every": 1, "by": "return"}},
+    "planner_training": {"epochs": 30, "episodes": 16, "select": {"episodes": 0, "every": 1, "by": "return", "restarts": 1}},
     "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true, "option_reward": "skill+env", "train_planner": true, "reset_replay": false,
-              "select": {"episodes": 0, "every": 1, "by": "return"}},
+              "select": {"episodes": 0, "every": 1, "by": "return", "restarts": 1}},
     "flat": {"steps": 20000, "eval_every": 5000, "updates_per_step": 1},
     "ppo": {
       "lr": 0.005,

@@ -58,7 +58,8 @@ std::string fmt(double v) {
 }
 
 constexpr uint32_t kStateMagic = 0x54534C48;  // "HLST"
-constexpr uint32_t kStateVersion = 2;  // 2 added the kept best state; 1 still reads
+// 2 added the kept best state, 3 the start state of restarts; 1 and 2 still read.
+constexpr uint32_t kStateVersion = 3;
 
 uint32_t read_state_header(sdk::Reader& r) {
   if (r.get<uint32_t>() != kStateMagic) r.fail("not a hilorl checkpoint (bad magic)");
@@ -92,6 +93,7 @@ struct Trainer::State {
   double best_score = 0;
   uint32_t best_epoch = 0;
   std::vector<uint8_t> best;
+  std::vector<uint8_t> restart_from;  // select.restarts > 1: the stage's start (a snapshot())
 };
 
 Trainer::State Trainer::read_state(sdk::Reader& r, uint32_t version) {
@@ -110,6 +112,7 @@ Trainer::State Trainer::read_state(sdk::Reader& r, uint32_t version) {
     s.best_epoch = r.get<uint32_t>();
     s.best = r.get_vector<uint8_t>();
   }
+  if (version >= 3) s.restart_from = r.get_vector<uint8_t>();
   return s;
 }
 
@@ -156,6 +159,11 @@ void Trainer::check_selection(const std::string& stage) const {
   const auto& sel = opt_.config[stage]["select"];
   const std::string key = stage + ".select", by = sel["by"];
   if (sel["every"].get<uint32_t>() == 0) throw Error("config key '" + key + ".every' must be at least 1");
+  const uint32_t restarts = sel["restarts"];
+  if (restarts == 0) throw Error("config key '" + key + ".restarts' must be at least 1");
+  if (restarts > 1 && sel["episodes"].get<uint32_t>() == 0)
+    throw Error("config key '" + key + ".restarts' is " + std::to_string(restarts) + ", but '" + key +
+                ".episodes' is 0: restarts are chosen among by validation");
   if (by != "return" && by != "success")
     throw Error("config key '" + key + ".by' must be \"return\" or \"success\", got \"" + by + "\"");
   if (by == "success" && sel["episodes"].get<uint32_t>() > 0 && h_->success_metric() < 0)
@@ -342,7 +350,10 @@ void Trainer::load_pool(const std::string& dir) {
 void Trainer::train_planner(bool joint) {
   const auto& cfg = opt_.config;
   const auto& sc = joint ? cfg["joint"] : cfg["planner_training"];
-  const uint32_t epochs = sc["epochs"], episodes = sc["episodes"];
+  // With select.restarts R > 1 the stage runs R times from its start state (R x epochs epochs,
+  // numbered on), each on its own episodes, and selection keeps the best validation of all.
+  const uint32_t per_run = sc["epochs"], episodes = sc["episodes"], restarts = sc["select"]["restarts"];
+  const uint32_t epochs = per_run * restarts;
   const PpoParams ppo = PpoParams::from(cfg["ppo"]);
   VolleyParams vp;
   vp.volley = cfg["volley"];
@@ -365,6 +376,7 @@ void Trainer::train_planner(bool joint) {
     for (auto& o : h_->master().options) o->load(o->save(0));
     h_->sync_replicas(true);
   }
+  if (restarts > 1 && s_->epoch == 0) s_->restart_from = snapshot();
   const int sm = h_->success_metric();
   // Model selection: every select.every epochs the components are evaluated on select.episodes
   // validation episodes (seeded apart from the evaluation's, the same ones each time) and the
@@ -374,7 +386,14 @@ void Trainer::train_planner(bool joint) {
   const std::string select_by = sc["select"]["by"];
   for (; s_->epoch < epochs; ++s_->epoch) {
     check_interrupt();
-    const uint64_t base = Rng::derive(cfg["seed"], joint ? 30 : 20) + uint64_t(s_->epoch) * episodes;
+    const uint32_t restart = s_->epoch / per_run, within = s_->epoch % per_run;
+    if (restart > 0 && within == 0) {
+      restore(s_->restart_from);
+      s_->rng = Rng::derive(s_->rng, restart);
+    }
+    uint64_t base = Rng::derive(cfg["seed"], joint ? 30 : 20);
+    if (restart > 0) base = Rng::derive(base, restart);
+    base += uint64_t(within) * episodes;
     std::vector<Episode> eps =
         run_volley_episodes(*h_, base, episodes, joint ? VolleyMode::joint : VolleyMode::collect, vp);
     check_interrupt();
@@ -422,7 +441,7 @@ void Trainer::train_planner(bool joint) {
       m["temperature"] = sched.temperature;
     }
     h_->sync_replicas(joint);
-    if (select_eps && ((s_->epoch + 1) % select_every == 0 || s_->epoch + 1 == epochs)) {
+    if (select_eps && ((within + 1) % select_every == 0 || within + 1 == per_run)) {
       const EvalReport v = evaluate_on(Rng::derive(cfg["seed"], 998), select_eps);
       m["val_return"] = v.ret.mean;
       if (sm >= 0) m["val_success"] = v.metrics.at(h_->metric_names()[sm]).mean;
@@ -447,6 +466,7 @@ void Trainer::train_planner(bool joint) {
     }
     s_->best_score = 0, s_->best_epoch = 0, s_->best.clear();
   }
+  s_->restart_from.clear();
 }
 
 // The state a stage would end in if it stopped now: the core's (critic, optimisers, PPO's RNG)
@@ -639,6 +659,7 @@ void Trainer::save_checkpoint() {
   w.put(s_->best_score);
   w.put(s_->best_epoch);
   w.put_vector(s_->best);
+  w.put_vector(s_->restart_from);
   save_components(w);
   std::vector<uint8_t> file = seal_checkpoint(w.bytes);
   write_file_atomic(opt_.out_dir + "/checkpoint.bin", file.data(), file.size());

@@ -185,6 +185,41 @@ TEST(Loop, ModelSelectionEndsAStageWithItsBestValidatedComponents) {
   fs::remove_all(b);
 }
 
+TEST(Loop, RestartsRunTheStageAgainFromItsStartAndKeepTheBestValidation) {
+  // Three runs of the joint stage from the planner stage's end, each validated at its end: the
+  // first is the joint stage without restarts, epoch for epoch, the others see other episodes;
+  // the stage ends in the state of the best of the three validations.
+  const std::vector<std::string> one = {"joint.epochs=2", "joint.select.episodes=10", "joint.select.every=2"};
+  std::vector<std::string> three = one;
+  three.push_back("joint.select.restarts=3");
+  std::string a = tmpdir("restarts-1"), b = tmpdir("restarts-3");
+  Trainer(registry(), small(a, one)).run();
+  Trainer(registry(), small(b, three)).run();
+  size_t col = 0;
+  const auto ra = csv_rows(a + "/metrics.csv", "val_return", col), rb = csv_rows(b + "/metrics.csv", "val_return", col);
+  std::vector<std::vector<std::string>> joint_a, joint_b;
+  for (const auto& r : ra) if (r[0] == "joint") joint_a.push_back(r);
+  for (const auto& r : rb) if (r[0] == "joint") joint_b.push_back(r);
+  ASSERT_EQ(joint_a.size(), 2u);
+  ASSERT_EQ(joint_b.size(), 6u);
+  for (size_t i = 0; i < 2; ++i) EXPECT_EQ(joint_a[i], joint_b[i]);
+  std::vector<double> v;
+  for (size_t i = 1; i < 6; i += 2) v.push_back(std::stod(joint_b[i][col]));
+  EXPECT_TRUE(v[0] != v[1] || v[1] != v[2]) << "the restarts should see other episodes";
+  const size_t kept = 2 - (std::max_element(v.rbegin(), v.rend()) - v.rbegin());  // the latest of equals
+  EXPECT_LT(kept, 2u) << "not vacuous: the kept restart is not the last one";
+  // With only restarts up to the kept one, that one is the last and nothing is restored: the
+  // same final state, so the same evaluation.
+  std::string c = tmpdir("restarts-k");
+  std::vector<std::string> upto = one;
+  upto.push_back("joint.select.restarts=" + std::to_string(kept + 1));
+  Trainer(registry(), small(c, upto)).run();
+  auto eb = nlohmann::json::parse(slurp(b + "/eval.json")), ec = nlohmann::json::parse(slurp(c + "/eval.json"));
+  EXPECT_EQ(eb["metrics"], ec["metrics"]);
+  EXPECT_EQ(eb["mean_return"], ec["mean_return"]);
+  for (auto& d : {a, b, c}) fs::remove_all(d);
+}
+
 TEST(Loop, ModelSelectionConfigErrorsNameTheKey) {
   // Named when the trainer is made, before any stage runs.
   auto message = [](std::vector<std::string> sets) {
@@ -201,20 +236,23 @@ TEST(Loop, ModelSelectionConfigErrorsNameTheKey) {
   EXPECT_EQ(message({"joint.select.episodes=5", "joint.select.by=speed"}),
             "config key 'joint.select.by' must be \"return\" or \"success\", got \"speed\"");
   EXPECT_EQ(message({"planner_training.select.every=0"}), "config key 'planner_training.select.every' must be at least 1");
+  EXPECT_EQ(message({"joint.select.restarts=2"}),
+            "config key 'joint.select.restarts' is 2, but 'joint.select.episodes' is 0: restarts are chosen among by validation");
 }
 
 TEST(Loop, InterruptThenResumeIsBitForBit) {
   // Interrupted in the planner stage, in pre-training while a best-evaluated policy is kept
   // (go_to_b has peaked at its second-to-last evaluation, see the test above), and in the joint
-  // stage while model selection holds a kept state.
+  // stage's second run (select.restarts) while model selection holds a kept state.
   const std::vector<std::string> keeping = {"pretrain.eval_every=250", "pretrain.eval_episodes=5", "pretrain.success=2"};
   struct Cut {
     const char* stage;
     uint32_t epoch;
     std::vector<std::string> sets;
   };
-  const std::vector<std::string> selecting = {"joint.epochs=5", "joint.select.episodes=10", "joint.select.every=2"};
-  for (const Cut& at : {Cut{"planner", 2, {}}, Cut{"pretrain/go_to_b", 5, keeping}, Cut{"joint", 3, selecting}}) {
+  const std::vector<std::string> selecting = {"joint.epochs=3", "joint.select.episodes=10", "joint.select.every=2",
+                                              "joint.select.restarts=2"};
+  for (const Cut& at : {Cut{"planner", 2, {}}, Cut{"pretrain/go_to_b", 5, keeping}, Cut{"joint", 4, selecting}}) {
     std::string ref = tmpdir("ref"), cut = tmpdir("cut");
     Trainer(registry(), small(ref, at.sets)).run();
     std::atomic<bool> stop{false};
@@ -263,8 +301,8 @@ TEST(Loop, TruncatedOrCorruptedCheckpointIsAnErrorThatSaysSo) {
   write_file_atomic(ck, good.data(), good.size());
   const EvalReport now = Trainer::open_run(registry(), d, 2)->evaluate(5);
   EXPECT_EQ(now.episodes, 5u);
-  // A run written before pretrain.keep_best (state format 1: no best-policy fields after the
-  // metrics rows) still opens, with the same components.
+  // Runs written by older builds still open, with the same components: state format 1 (before
+  // pretrain.keep_best: no kept-state fields after the metrics rows) and 2 (no restart state).
   {
     const std::vector<uint8_t> payload = open_checkpoint(good, ck);
     sdk::Reader r(payload.data(), payload.size(), ck);
@@ -278,22 +316,27 @@ TEST(Loop, TruncatedOrCorruptedCheckpointIsAnErrorThatSaysSo) {
     for (uint64_t i = 0; i < rows; ++i) at += 8 + r.get_string().size();
     r.get<double>(), r.get<uint32_t>();
     const size_t best = 8 + 4 + 8 + r.get_vector<uint8_t>().size();
-    std::vector<uint8_t> v1(payload.begin(), payload.begin() + at);
-    v1[4] = 1, v1[5] = v1[6] = v1[7] = 0;
-    v1.insert(v1.end(), payload.begin() + at + best, payload.end());
-    const std::vector<uint8_t> file = seal_checkpoint(v1);
-    write_file_atomic(ck, file.data(), file.size());
-    const EvalReport old = Trainer::open_run(registry(), d, 2)->evaluate(5);
-    EXPECT_EQ(old.metrics.at("success").mean, now.metrics.at("success").mean);
-    EXPECT_EQ(old.ret.mean, now.ret.mean);
-    v1[4] = 3;  // a format from a newer build
+    const size_t restart = 8 + r.get_vector<uint8_t>().size();
+    std::vector<uint8_t> v1;
+    for (uint32_t version : {1u, 2u}) {
+      std::vector<uint8_t> old(payload.begin(), payload.begin() + at + (version == 2 ? best : 0));
+      old[4] = static_cast<uint8_t>(version), old[5] = old[6] = old[7] = 0;
+      old.insert(old.end(), payload.begin() + at + best + restart, payload.end());
+      const std::vector<uint8_t> file = seal_checkpoint(old);
+      write_file_atomic(ck, file.data(), file.size());
+      const EvalReport then = Trainer::open_run(registry(), d, 2)->evaluate(5);
+      EXPECT_EQ(then.metrics.at("success").mean, now.metrics.at("success").mean) << "format " << version;
+      EXPECT_EQ(then.ret.mean, now.ret.mean) << "format " << version;
+      if (version == 1) v1 = old;
+    }
+    v1[4] = 4;  // a format from a newer build
     const std::vector<uint8_t> newer = seal_checkpoint(v1);
     write_file_atomic(ck, newer.data(), newer.size());
     try {
       Trainer::open_run(registry(), d, 2);
-      ADD_FAILURE() << "no error for format 3";
+      ADD_FAILURE() << "no error for format 4";
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("unsupported format version 3 (this build reads 1 to 2)"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("unsupported format version 4 (this build reads 1 to 3)"), std::string::npos) << e.what();
     }
   }
   fs::remove_all(d);
