@@ -17,6 +17,7 @@ add_library(hilorl_core STATIC
   src/ppo.cpp
   src/checkpoint.cpp
   src/trainer.cpp
+  src/sweep.cpp
   src/hopcroft.cpp
   src/automaton.cpp
   src/report.cpp)

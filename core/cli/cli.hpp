@@ -2,6 +2,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -39,6 +40,8 @@ struct TrainSetup {
 };
 // Run the stages with progress on stderr; Ctrl-C stops cleanly (exit 130) keeping the checkpoint.
 EvalReport run_training(Context& ctx, TrainOptions o);
+// Run `work` with Ctrl-C stopping its training cleanly (exit 130, the checkpoints kept).
+void interruptible(const std::function<void()>& work);
 void print_eval(const EvalReport& r, const std::string& title);
 
 void print_automaton(const AutomatonSummary& a);
@@ -53,5 +56,6 @@ void add_plugins(CLI::App& app, Context& ctx);
 void add_train(CLI::App& app, Context& ctx);
 void add_rollout(CLI::App& app, Context& ctx);
 void add_run(CLI::App& app, Context& ctx);
+void add_sweep(CLI::App& app, Context& ctx);
 
 }  // namespace hilorl::cli

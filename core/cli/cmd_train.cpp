@@ -104,14 +104,21 @@ TrainOptions TrainSetup::options(const std::string& from_run) const {
 }
 
 EvalReport run_training(Context& ctx, TrainOptions o) {
+  EvalReport r;
+  interruptible([&] {
+    Trainer t(ctx.registry(), o);
+    std::fprintf(stderr, "run directory: %s\n", t.out_dir().c_str());
+    r = t.run();
+  });
+  return r;
+}
+
+void interruptible(const std::function<void()>& work) {
   g_interrupt = false;
   auto previous = std::signal(SIGINT, on_sigint);
   try {
-    Trainer t(ctx.registry(), o);
-    std::fprintf(stderr, "run directory: %s\n", t.out_dir().c_str());
-    EvalReport r = t.run();
+    work();
     std::signal(SIGINT, previous);
-    return r;
   } catch (const Interrupted& e) {
     std::signal(SIGINT, previous);
     std::fprintf(stderr, "hilorl: %s\n", e.what());

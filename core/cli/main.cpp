@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
   add_automaton(app, ctx);
   add_report(app, ctx);
   add_run(app, ctx);
+  add_sweep(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

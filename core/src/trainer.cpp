@@ -48,8 +48,6 @@ MetricStat summarise(const std::vector<double>& xs) {
   return s;
 }
 
-nlohmann::json stat_json(const MetricStat& s) { return {{"mean", s.mean}, {"ci95", {s.low, s.high}}}; }
-
 std::string fmt(double v) {
   std::ostringstream o;
   o.precision(10);
@@ -73,8 +71,8 @@ uint32_t read_state_header(sdk::Reader& r) {
 
 nlohmann::json EvalReport::to_json() const {
   nlohmann::json m = nlohmann::json::object();
-  for (const auto& [k, v] : metrics) m[k] = stat_json(v);
-  return {{"episodes", episodes},        {"mean_return", stat_json(ret)}, {"mean_length", stat_json(length)},
+  for (const auto& [k, v] : metrics) m[k] = v.to_json();
+  return {{"episodes", episodes},        {"mean_return", ret.to_json()}, {"mean_length", length.to_json()},
           {"metrics", m},                {"option_share", option_share},   {"terminated_in", terminated_in},
           {"seconds", seconds},          {"steps_per_second", steps_per_second}};
 }

@@ -9,6 +9,7 @@
 
 #include "hilorl/core/checkpoint.hpp"
 #include "hilorl/core/run_config.hpp"
+#include "hilorl/core/sweep.hpp"
 #include "hilorl/core/trainer.hpp"
 #include "hilorl/core/volley.hpp"
 
@@ -218,6 +219,60 @@ TEST(Loop, RestartsRunTheStageAgainFromItsStartAndKeepTheBestValidation) {
   EXPECT_EQ(eb["metrics"], ec["metrics"]);
   EXPECT_EQ(eb["mean_return"], ec["mean_return"]);
   for (auto& d : {a, b, c}) fs::remove_all(d);
+}
+
+TEST(Loop, SweepRunsEachSeedAsItsOwnRunWithAnyNumberOfJobs) {
+  // Each seed's run is the run `train --seed S` makes, whether the runs go one at a time or two
+  // at once; the across-seed numbers are the mean of the runs' means with a t interval; and a
+  // sweep over finished runs only evaluates them again.
+  std::map<int, std::string> sweep_json;
+  for (int jobs : {1, 2}) {
+    SweepOptions o;
+    o.base = small(tmpdir("sweep-" + std::to_string(jobs)));
+    o.seeds = parse_seeds("3,1-2");
+    o.jobs = jobs;
+    uint32_t finished = 0;
+    o.finished = [&](uint64_t, const EvalReport&) { ++finished; };
+    const SweepReport r = run_sweep(registry(), o);
+    EXPECT_EQ(finished, 3u);
+    ASSERT_EQ(r.runs.size(), 3u);
+    EXPECT_EQ(r.seeds, (std::vector<uint64_t>{3, 1, 2}));
+    sweep_json[jobs] = slurp(o.base.out_dir + "/sweep.json");
+    double sum = 0;
+    std::vector<double> s;
+    for (const auto& run : r.runs) s.push_back(run.metrics.at("success").mean), sum += s.back();
+    const double mean = sum / 3;
+    EXPECT_NEAR(r.metrics.at("success").mean, mean, 1e-12);
+    double var = 0;
+    for (double x : s) var += (x - mean) * (x - mean);
+    EXPECT_NEAR(r.metrics.at("success").high - mean, 4.303 * std::sqrt(var / 2 / 3), 1e-9);  // t(0.975, 2 df)
+    if (jobs == 2) {
+      std::string alone = tmpdir("sweep-alone");
+      TrainOptions one = small(alone, {"seed=1"});
+      Trainer(registry(), one).run();
+      EXPECT_EQ(slurp(alone + "/metrics.csv"), slurp(o.base.out_dir + "/s1/metrics.csv"));
+      EXPECT_EQ(nlohmann::json::parse(slurp(alone + "/eval.json"))["metrics"],
+                nlohmann::json::parse(slurp(o.base.out_dir + "/s1/eval.json"))["metrics"]);
+      fs::remove_all(alone);
+      const std::string csv = slurp(o.base.out_dir + "/s2/metrics.csv");
+      const SweepReport again = run_sweep(registry(), o);
+      EXPECT_EQ(slurp(o.base.out_dir + "/s2/metrics.csv"), csv);  // nothing trained again
+      EXPECT_EQ(again.metrics.at("success").mean, r.metrics.at("success").mean);
+    }
+    fs::remove_all(o.base.out_dir);
+  }
+  EXPECT_EQ(sweep_json[1], sweep_json[2]);
+  EXPECT_THROW(parse_seeds("0-"), Error);
+  EXPECT_THROW(parse_seeds("4-2"), Error);
+  EXPECT_THROW(parse_seeds("1,1"), Error);
+  EXPECT_THROW(parse_seeds("a"), Error);
+  EXPECT_EQ(parse_seeds("7"), (std::vector<uint64_t>{7}));
+  try {
+    parse_seeds("0,x-3");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "--seeds: 'x-3' is not a seed or a range of seeds (e.g. 0-4 or 0,3,7)");
+  }
 }
 
 TEST(Loop, ModelSelectionConfigErrorsNameTheKey) {

@@ -43,6 +43,7 @@ struct TrainOptions {
 
 struct MetricStat {
   double mean = 0, low = 0, high = 0;  // 95 % confidence interval
+  nlohmann::json to_json() const { return {{"mean", mean}, {"ci95", {low, high}}}; }
 };
 
 struct EvalReport {
