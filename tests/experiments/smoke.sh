@@ -40,4 +40,13 @@ done
 # Table 5: the smaller cube, options fine-tuned under the frozen planner
 train fetch_small_cube --from "$work/fetch_pick_place" --config "$exp/fetch_small_cube.json"
 test -s "$work/fetch_small_cube/eval_before.json"
+# Multi-seed comparisons: two seeds at once, then again (the finished runs are only evaluated)
+for pass in 1 2; do
+  # shellcheck disable=SC2086
+  "$hilorl" sweep --config "$exp/highway.json" $tiny --seeds 0-1 --jobs 2 --out "$work/sweep" \
+    > "$work/sweep.$pass.log" 2>&1 || { cat "$work/sweep.$pass.log"; echo "smoke: sweep failed" >&2; exit 1; }
+  test -s "$work/sweep/sweep.json" && test -s "$work/sweep/s1/eval.json"
+  cp "$work/sweep/sweep.json" "$work/sweep.$pass.json"
+done
+cmp "$work/sweep.1.json" "$work/sweep.2.json" && grep -q "(over 2 seeds" "$work/sweep.2.log"
 echo "smoke: every experiment ran"
