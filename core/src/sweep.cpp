@@ -5,6 +5,7 @@
 #include <exception>
 #include <filesystem>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "hilorl/core/checkpoint.hpp"
@@ -24,19 +25,7 @@ double t975(size_t n) {
   return n - 1 <= 30 ? q[n - 2] : 1.959963984540054;
 }
 
-MetricStat across(const std::vector<double>& xs) {
-  MetricStat s;
-  if (xs.empty()) return s;
-  double sum = 0;
-  for (double x : xs) sum += x;
-  s.mean = s.low = s.high = sum / xs.size();
-  if (xs.size() < 2) return s;
-  double var = 0;
-  for (double x : xs) var += (x - s.mean) * (x - s.mean);
-  const double half = t975(xs.size()) * std::sqrt(var / (xs.size() - 1) / xs.size());
-  s.low = s.mean - half, s.high = s.mean + half;
-  return s;
-}
+MetricStat across(const std::vector<double>& xs) { return mean_interval(xs, xs.size() > 1 ? t975(xs.size()) : 0.0); }
 
 std::string replace_seed(std::string text, uint64_t seed) {
   for (size_t at; (at = text.find("{seed}")) != std::string::npos;) text.replace(at, 6, std::to_string(seed));
@@ -74,9 +63,9 @@ std::vector<uint64_t> parse_seeds(const std::string& spec) {
     }
     start = comma + 1;
   }
-  for (size_t i = 0; i < seeds.size(); ++i)
-    for (size_t j = 0; j < i; ++j)
-      if (seeds[i] == seeds[j]) throw Error("--seeds: seed " + std::to_string(seeds[i]) + " is given twice");
+  std::set<uint64_t> seen;
+  for (uint64_t s : seeds)
+    if (!seen.insert(s).second) throw Error("--seeds: seed " + std::to_string(s) + " is given twice");
   return seeds;
 }
 

@@ -14,6 +14,20 @@ namespace fs = std::filesystem;
 
 namespace hilorl {
 
+MetricStat mean_interval(const std::vector<double>& xs, double quantile) {
+  MetricStat s;
+  if (xs.empty()) return s;
+  const double n = static_cast<double>(xs.size());
+  double sum = 0, var = 0;
+  for (double x : xs) sum += x;
+  s.mean = sum / n;
+  for (double x : xs) var += (x - s.mean) * (x - s.mean);
+  const double half = n > 1 ? quantile * std::sqrt(var / (n - 1) / n) : 0.0;
+  s.low = s.mean - half;
+  s.high = s.mean + half;
+  return s;
+}
+
 namespace {
 
 double now_seconds() {
@@ -22,29 +36,18 @@ double now_seconds() {
 
 // Mean and a 95 % interval: Wilson's for rates (values all 0 or 1), normal otherwise.
 MetricStat summarise(const std::vector<double>& xs) {
+  const double z = 1.959963984540054, n = static_cast<double>(xs.size());
+  bool binary = !xs.empty();
+  for (double x : xs) binary = binary && (x == 0.0 || x == 1.0);
+  if (!binary) return mean_interval(xs, z);
   MetricStat s;
-  const double n = static_cast<double>(xs.size());
-  if (xs.empty()) return s;
-  bool binary = true;
   double sum = 0;
-  for (double x : xs) {
-    sum += x;
-    binary = binary && (x == 0.0 || x == 1.0);
-  }
+  for (double x : xs) sum += x;
   s.mean = sum / n;
-  const double z = 1.959963984540054;
-  if (binary) {
-    double centre = (s.mean + z * z / (2 * n)) / (1 + z * z / n);
-    double half = z * std::sqrt(s.mean * (1 - s.mean) / n + z * z / (4 * n * n)) / (1 + z * z / n);
-    s.low = centre - half;
-    s.high = centre + half;
-  } else {
-    double var = 0;
-    for (double x : xs) var += (x - s.mean) * (x - s.mean);
-    double half = n > 1 ? z * std::sqrt(var / (n - 1) / n) : 0.0;
-    s.low = s.mean - half;
-    s.high = s.mean + half;
-  }
+  const double centre = (s.mean + z * z / (2 * n)) / (1 + z * z / n);
+  const double half = z * std::sqrt(s.mean * (1 - s.mean) / n + z * z / (4 * n * n)) / (1 + z * z / n);
+  s.low = centre - half;
+  s.high = centre + half;
   return s;
 }
 
@@ -161,7 +164,7 @@ void Trainer::check_selection(const std::string& stage) const {
   if (restarts == 0) throw Error("config key '" + key + ".restarts' must be at least 1");
   if (restarts > 1 && sel["episodes"].get<uint32_t>() == 0)
     throw Error("config key '" + key + ".restarts' is " + std::to_string(restarts) + ", but '" + key +
-                ".episodes' is 0: restarts are chosen among by validation");
+                ".episodes' is 0: the best run is chosen by validation");
   if (by != "return" && by != "success")
     throw Error("config key '" + key + ".by' must be \"return\" or \"success\", got \"" + by + "\"");
   if (by == "success" && sel["episodes"].get<uint32_t>() > 0 && h_->success_metric() < 0)

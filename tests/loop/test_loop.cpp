@@ -292,7 +292,7 @@ TEST(Loop, ModelSelectionConfigErrorsNameTheKey) {
             "config key 'joint.select.by' must be \"return\" or \"success\", got \"speed\"");
   EXPECT_EQ(message({"planner_training.select.every=0"}), "config key 'planner_training.select.every' must be at least 1");
   EXPECT_EQ(message({"joint.select.restarts=2"}),
-            "config key 'joint.select.restarts' is 2, but 'joint.select.episodes' is 0: restarts are chosen among by validation");
+            "config key 'joint.select.restarts' is 2, but 'joint.select.episodes' is 0: the best run is chosen by validation");
 }
 
 TEST(Loop, InterruptThenResumeIsBitForBit) {

@@ -46,6 +46,10 @@ struct MetricStat {
   nlohmann::json to_json() const { return {{"mean", mean}, {"ci95", {low, high}}}; }
 };
 
+// The mean of xs and mean +- quantile x its standard error (sample variance; no interval for
+// fewer than 2 values): quantile 1.96 for a normal 95 % interval, Student's t for few samples.
+MetricStat mean_interval(const std::vector<double>& xs, double quantile);
+
 struct EvalReport {
   uint32_t episodes = 0;
   MetricStat ret, length;
