@@ -24,9 +24,9 @@ const json& run_defaults() {
       "updates_per_step": 1,
       "keep_best": false
     },
-    "planner_training": {"epochs": 30, "episodes": 16, "select": {"episodes": 0, "every": 1, "by": "return", "restarts": 1}},
+    "planner_training": {"epochs": 30, "episodes": 16, "select": {"episodes": 0, "every": 1, "by": "return", "at_most": {}, "at_least": {}, "restarts": 1}},
     "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true, "option_reward": "skill+env", "train_planner": true, "reset_replay": false,
-              "select": {"episodes": 0, "every": 1, "by": "return", "restarts": 1}},
+              "select": {"episodes": 0, "every": 1, "by": "return", "at_most": {}, "at_least": {}, "restarts": 1}},
     "flat": {"steps": 20000, "eval_every": 5000, "updates_per_step": 1},
     "ppo": {
       "lr": 0.005,
@@ -116,8 +116,8 @@ void check_kind(const json& def, const json& value, const std::string& path) {
 
 // Merge `over` into `base`: unknown keys are errors (named, with the closest known key); a
 // component's "config" is merged deeply without checks (the component validates it) and is
-// reset when the component's id changes; lists and scalars are replaced, by values of the same
-// kind (a number for a number, ...).
+// reset when the component's id changes; select's bounds are merged without checks too (the
+// trainer checks them); lists and scalars are replaced, by values of the same kind.
 void merge(json& base, const json& over, const std::string& where, bool free_form = false) {
   if (!over.is_object()) throw Error(where + ": expected a JSON object, got " + std::string(over.type_name()));
   // Another component in a slot: the config meant for the one it replaces does not apply.
@@ -133,7 +133,9 @@ void merge(json& base, const json& over, const std::string& where, bool free_for
     }
     json& slot = base[it.key()];
     if (slot.is_object() && it.value().is_object()) {
-      merge(slot, it.value(), path, free_form || it.key() == "config");
+      // Free-form: a component's config, and select's bounds (metric names the trainer checks).
+      const bool free = it.key() == "config" || it.key() == "at_most" || it.key() == "at_least";
+      merge(slot, it.value(), path, free_form || free);
     } else {
       if (!free_form) check_kind(slot, it.value(), path);
       slot = it.value();

@@ -1,5 +1,6 @@
 #include "hilorl/core/trainer.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -59,8 +60,9 @@ std::string fmt(double v) {
 }
 
 constexpr uint32_t kStateMagic = 0x54534C48;  // "HLST"
-// 2 added the kept best state, 3 the start state of restarts; 1 and 2 still read.
-constexpr uint32_t kStateVersion = 3;
+// 2 added the kept best state, 3 the start state of restarts, 4 the kept state's shortfall from
+// select's bounds; 1 to 3 still read.
+constexpr uint32_t kStateVersion = 4;
 
 uint32_t read_state_header(sdk::Reader& r) {
   if (r.get<uint32_t>() != kStateMagic) r.fail("not a hilorl checkpoint (bad magic)");
@@ -92,6 +94,7 @@ struct Trainer::State {
   // The stage's best evaluation so far and what scored it (empty: nothing kept yet):
   // pretrain.keep_best keeps the skill's policy, model selection a snapshot().
   double best_score = 0;
+  double best_shortfall = 0;  // model selection: how far the kept validation is outside select's bounds
   uint32_t best_epoch = 0;
   std::vector<uint8_t> best;
   std::vector<uint8_t> restart_from;  // select.restarts > 1: the stage's start (a snapshot())
@@ -114,6 +117,7 @@ Trainer::State Trainer::read_state(sdk::Reader& r, uint32_t version) {
     s.best = r.get_vector<uint8_t>();
   }
   if (version >= 3) s.restart_from = r.get_vector<uint8_t>();
+  if (version >= 4) s.best_shortfall = r.get<double>();
   return s;
 }
 
@@ -134,6 +138,7 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
   for (const char* c : {"skill_success", "policy_loss", "value_loss", "entropy", "approx_kl", "temperature", "critic_loss",
                         "val_return", "val_success"})
     columns_.push_back(c);
+  for (const auto& m : h_->metric_names()) columns_.push_back("val_m_" + m);
   fs::create_directories(opt_.out_dir);
   std::string ckpt = opt_.out_dir + "/checkpoint.bin";
   if (opt_.resume) {
@@ -155,6 +160,14 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
   started_ = stage_started_ = last_report_ = now_seconds();
 }
 
+// A validation's value of a quantity select can name: "return", "length", "success" (the
+// environment's success metric) or any of the environment's metrics.
+double Trainer::validation_value(const EvalReport& v, const std::string& name) const {
+  if (name == "return") return v.ret.mean;
+  if (name == "length") return v.length.mean;
+  return v.metrics.at(name == "success" ? h_->metric_names()[h_->success_metric()] : name).mean;
+}
+
 // Up front, so that a typo does not surface only after pre-training.
 void Trainer::check_selection(const std::string& stage) const {
   const auto& sel = opt_.config[stage]["select"];
@@ -165,11 +178,25 @@ void Trainer::check_selection(const std::string& stage) const {
   if (restarts > 1 && sel["episodes"].get<uint32_t>() == 0)
     throw Error("config key '" + key + ".restarts' is " + std::to_string(restarts) + ", but '" + key +
                 ".episodes' is 0: the best run is chosen by validation");
-  if (by != "return" && by != "success")
-    throw Error("config key '" + key + ".by' must be \"return\" or \"success\", got \"" + by + "\"");
-  if (by == "success" && sel["episodes"].get<uint32_t>() > 0 && h_->success_metric() < 0)
-    throw Error("config key '" + key + ".by' is \"success\", but " + opt_.config["env"]["id"].get<std::string>() +
-                " has no success metric");
+  if (sel["episodes"].get<uint32_t>() == 0) return;  // nothing is validated
+  const auto& names = h_->metric_names();
+  std::string known = "\"return\", \"length\"";
+  if (h_->success_metric() >= 0) known += ", \"success\"";
+  for (const auto& n : names) known += ", \"" + n + "\"";
+  const auto check_name = [&](const std::string& where, const std::string& name) {
+    const bool ok = name == "return" || name == "length" || (name == "success" && h_->success_metric() >= 0) ||
+                    std::find(names.begin(), names.end(), name) != names.end();
+    if (!ok)
+      throw Error("config key '" + where + "' names \"" + name + "\", which " + opt_.config["env"]["id"].get<std::string>() +
+                  " does not measure (one of " + known + ")");
+  };
+  check_name(key + ".by", by);
+  for (const char* side : {"at_most", "at_least"})
+    for (const auto& [name, bound] : sel[side].items()) {
+      check_name(key + "." + side, name);
+      if (!bound.is_number())
+        throw Error("config key '" + key + "." + side + "." + name + "' must be a number, got " + bound.dump());
+    }
 }
 
 Trainer::~Trainer() = default;
@@ -446,9 +473,18 @@ void Trainer::train_planner(bool joint) {
       const EvalReport v = evaluate_on(Rng::derive(cfg["seed"], 998), select_eps);
       m["val_return"] = v.ret.mean;
       if (sm >= 0) m["val_success"] = v.metrics.at(h_->metric_names()[sm]).mean;
-      const double score = select_by == "return" ? m["val_return"] : m["val_success"];
-      if (s_->best.empty() || score >= s_->best_score)  // the later of equals: more trained
-        s_->best_score = score, s_->best_epoch = s_->epoch + 1, s_->best = snapshot();
+      for (const auto& [name, stat] : v.metrics) m["val_m_" + name] = stat.mean;
+      // Within the bounds beats outside them; then the smaller shortfall, then the higher score,
+      // then the later of equals (more trained).
+      double shortfall = 0;
+      for (const auto& [name, bound] : sc["select"]["at_most"].items())
+        shortfall += std::max(0.0, validation_value(v, name) - bound.get<double>());
+      for (const auto& [name, bound] : sc["select"]["at_least"].items())
+        shortfall += std::max(0.0, bound.get<double>() - validation_value(v, name));
+      const double score = validation_value(v, select_by);
+      if (s_->best.empty() || shortfall < s_->best_shortfall ||
+          (shortfall == s_->best_shortfall && score >= s_->best_score))
+        s_->best_score = score, s_->best_shortfall = shortfall, s_->best_epoch = s_->epoch + 1, s_->best = snapshot();
     }
     add_row(stage, s_->epoch + 1, m);
     report(stage, s_->epoch + 1, epochs, m);
@@ -462,10 +498,10 @@ void Trainer::train_planner(bool joint) {
     if (s_->best_epoch != epochs) {
       restore(s_->best);
       if (opt_.progress)
-        std::fprintf(stderr, "note: %s keeps epoch %u of %u (validation %s %.3f)\n", stage.c_str(), s_->best_epoch, epochs,
-                     select_by.c_str(), s_->best_score);
+        std::fprintf(stderr, "note: %s keeps epoch %u of %u (validation %s %.3f%s)\n", stage.c_str(), s_->best_epoch, epochs,
+                     select_by.c_str(), s_->best_score, s_->best_shortfall > 0 ? ", the closest to its bounds" : "");
     }
-    s_->best_score = 0, s_->best_epoch = 0, s_->best.clear();
+    s_->best_score = 0, s_->best_shortfall = 0, s_->best_epoch = 0, s_->best.clear();
   }
   s_->restart_from.clear();
 }
@@ -661,6 +697,7 @@ void Trainer::save_checkpoint() {
   w.put(s_->best_epoch);
   w.put_vector(s_->best);
   w.put_vector(s_->restart_from);
+  w.put(s_->best_shortfall);
   save_components(w);
   std::vector<uint8_t> file = seal_checkpoint(w.bytes);
   write_file_atomic(opt_.out_dir + "/checkpoint.bin", file.data(), file.size());

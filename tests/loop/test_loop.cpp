@@ -186,6 +186,68 @@ TEST(Loop, ModelSelectionEndsAStageWithItsBestValidatedComponents) {
   fs::remove_all(b);
 }
 
+TEST(Loop, ModelSelectionWithBoundsKeepsTheBestValidationWithinThem) {
+  // select.at_most / at_least: a validation within the bounds beats any outside them; outside
+  // all of them, the smallest shortfall wins. Selection does not change what a stage trains, so
+  // an unbounded run's validations say what a bounded run keeps; a run cut at that epoch, whose
+  // joint stage then trains the same, proves it.
+  const std::vector<std::string> sel = {"planner_training.epochs=8", "planner_training.select.episodes=10",
+                                        "planner_training.select.every=2"};
+  std::string a = tmpdir("bounds");
+  Trainer(registry(), small(a, sel)).run();
+  size_t rc = 0, sc = 0;
+  const auto rows = csv_rows(a + "/metrics.csv", "val_return", rc);
+  csv_rows(a + "/metrics.csv", "val_m_steps", sc);
+  struct Val { uint32_t epoch; double ret, steps; };
+  std::vector<Val> v;
+  for (const auto& r : rows)
+    if (r[0] == "planner" && !r[rc].empty()) v.push_back({uint32_t(std::stoul(r[1])), std::stod(r[rc]), std::stod(r[sc])});
+  ASSERT_EQ(v.size(), 4u);
+  const auto kept = [&](const std::string& side, double bound) {  // the rule, written out
+    const Val* best = nullptr;
+    double best_short = 0;
+    for (const Val& x : v) {
+      const double short_by = std::max(0.0, side == "at_most" ? x.steps - bound : bound - x.steps);
+      if (!best || short_by < best_short || (short_by == best_short && x.ret >= best->ret)) best = &x, best_short = short_by;
+    }
+    return best->epoch;
+  };
+  const Val& top = *std::max_element(v.begin(), v.end(), [](const Val& x, const Val& y) { return x.ret < y.ret; });
+  double lo = v[0].steps, hi = v[0].steps;
+  for (const Val& x : v) lo = std::min(lo, x.steps), hi = std::max(hi, x.steps);
+  ASSERT_LT(lo, hi) << "the validations should differ in steps";
+  // A bound the best return breaks, and one every validation breaks (steps are means over 10
+  // episodes, multiples of 0.1: the bounds sit between them, clear of the CSV's rounding).
+  const std::string side = top.steps > lo ? "at_most" : "at_least";
+  const double within = side == "at_most" ? lo + 0.05 : hi - 0.05, beyond = side == "at_most" ? lo - 1 : hi + 1;
+  for (double bound : {within, beyond}) {
+    const uint32_t epoch = kept(side, bound);
+    if (bound == within) {
+      EXPECT_NE(epoch, kept(side, side == "at_most" ? hi : lo)) << "not vacuous: the bound moves the choice";
+    }
+    std::vector<std::string> bounded = sel;
+    bounded.push_back("planner_training.select." + side + ".steps=" + std::to_string(bound));
+    const std::vector<std::string> cut = {"planner_training.epochs=" + std::to_string(epoch)};  // and no selection
+    std::string b = tmpdir("bounds-b"), c = tmpdir("bounds-c");
+    Trainer(registry(), small(b, bounded)).run();
+    Trainer(registry(), small(c, cut)).run();
+    // The joint stage starts from the kept planner: its training rows (returns, losses, from
+    // column 4 on; the counters before differ by the planner epochs run) are the cut run's.
+    const auto joint_rows = [](const std::string& dir) {
+      size_t col = 0;
+      std::vector<std::vector<std::string>> out;
+      for (auto r : csv_rows(dir + "/metrics.csv", "mean_return", col))
+        if (r[0] == "joint") out.emplace_back(r.begin() + col, r.end());
+      return out;
+    };
+    EXPECT_EQ(joint_rows(b), joint_rows(c)) << side << " " << bound << ": keeps epoch " << epoch;
+    EXPECT_FALSE(joint_rows(b).empty());
+    fs::remove_all(b);
+    fs::remove_all(c);
+  }
+  fs::remove_all(a);
+}
+
 TEST(Loop, RestartsRunTheStageAgainFromItsStartAndKeepTheBestValidation) {
   // Three runs of the joint stage from the planner stage's end, each validated at its end: the
   // first is the joint stage without restarts, epoch for epoch, the others see other episodes;
@@ -288,8 +350,14 @@ TEST(Loop, ModelSelectionConfigErrorsNameTheKey) {
     fs::remove_all(d);
     return std::string("no error");
   };
+  const std::string known = "(one of \"return\", \"length\", \"success\", \"success\", \"visited_a\", \"has_key\", \"steps\")";
   EXPECT_EQ(message({"joint.select.episodes=5", "joint.select.by=speed"}),
-            "config key 'joint.select.by' must be \"return\" or \"success\", got \"speed\"");
+            "config key 'joint.select.by' names \"speed\", which env.waypoints does not measure " + known);
+  EXPECT_EQ(message({"joint.select.episodes=5", "joint.select.at_most.crashed=0.1"}),
+            "config key 'joint.select.at_most' names \"crashed\", which env.waypoints does not measure " + known);
+  EXPECT_EQ(message({"joint.select.episodes=5", "joint.select.at_least.steps=\"many\""}),
+            "config key 'joint.select.at_least.steps' must be a number, got \"many\"");
+  EXPECT_EQ(message({"joint.select.by=speed"}), "no error");  // nothing is validated
   EXPECT_EQ(message({"planner_training.select.every=0"}), "config key 'planner_training.select.every' must be at least 1");
   EXPECT_EQ(message({"joint.select.restarts=2"}),
             "config key 'joint.select.restarts' is 2, but 'joint.select.episodes' is 0: the best run is chosen by validation");
@@ -357,7 +425,8 @@ TEST(Loop, TruncatedOrCorruptedCheckpointIsAnErrorThatSaysSo) {
   const EvalReport now = Trainer::open_run(registry(), d, 2)->evaluate(5);
   EXPECT_EQ(now.episodes, 5u);
   // Runs written by older builds still open, with the same components: state format 1 (before
-  // pretrain.keep_best: no kept-state fields after the metrics rows) and 2 (no restart state).
+  // pretrain.keep_best: no kept-state fields after the metrics rows), 2 (no restart state) and 3
+  // (no shortfall of the kept state).
   {
     const std::vector<uint8_t> payload = open_checkpoint(good, ck);
     sdk::Reader r(payload.data(), payload.size(), ck);
@@ -372,11 +441,13 @@ TEST(Loop, TruncatedOrCorruptedCheckpointIsAnErrorThatSaysSo) {
     r.get<double>(), r.get<uint32_t>();
     const size_t best = 8 + 4 + 8 + r.get_vector<uint8_t>().size();
     const size_t restart = 8 + r.get_vector<uint8_t>().size();
+    const size_t shortfall = 8;
     std::vector<uint8_t> v1;
-    for (uint32_t version : {1u, 2u}) {
-      std::vector<uint8_t> old(payload.begin(), payload.begin() + at + (version == 2 ? best : 0));
+    for (uint32_t version : {1u, 2u, 3u}) {
+      const size_t kept = version == 1 ? 0 : version == 2 ? best : best + restart;
+      std::vector<uint8_t> old(payload.begin(), payload.begin() + at + kept);
       old[4] = static_cast<uint8_t>(version), old[5] = old[6] = old[7] = 0;
-      old.insert(old.end(), payload.begin() + at + best + restart, payload.end());
+      old.insert(old.end(), payload.begin() + at + best + restart + shortfall, payload.end());
       const std::vector<uint8_t> file = seal_checkpoint(old);
       write_file_atomic(ck, file.data(), file.size());
       const EvalReport then = Trainer::open_run(registry(), d, 2)->evaluate(5);
@@ -384,14 +455,14 @@ TEST(Loop, TruncatedOrCorruptedCheckpointIsAnErrorThatSaysSo) {
       EXPECT_EQ(then.ret.mean, now.ret.mean) << "format " << version;
       if (version == 1) v1 = old;
     }
-    v1[4] = 4;  // a format from a newer build
+    v1[4] = 5;  // a format from a newer build
     const std::vector<uint8_t> newer = seal_checkpoint(v1);
     write_file_atomic(ck, newer.data(), newer.size());
     try {
       Trainer::open_run(registry(), d, 2);
-      ADD_FAILURE() << "no error for format 4";
+      ADD_FAILURE() << "no error for format 5";
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("unsupported format version 4 (this build reads 1 to 3)"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("unsupported format version 5 (this build reads 1 to 4)"), std::string::npos) << e.what();
     }
   }
   fs::remove_all(d);

@@ -104,6 +104,7 @@ class Trainer {
   void load_pool(const std::string& dir);
   void check_interrupt() const;
   void check_selection(const std::string& stage) const;
+  double validation_value(const EvalReport& v, const std::string& name) const;
   void report(const std::string& stage, uint32_t epoch, uint32_t epochs, const std::map<std::string, double>& m);
 
   const Registry& registry_;
