@@ -178,7 +178,6 @@ void Trainer::check_selection(const std::string& stage) const {
   if (restarts > 1 && sel["episodes"].get<uint32_t>() == 0)
     throw Error("config key '" + key + ".restarts' is " + std::to_string(restarts) + ", but '" + key +
                 ".episodes' is 0: the best run is chosen by validation");
-  if (sel["episodes"].get<uint32_t>() == 0) return;  // nothing is validated
   const auto& names = h_->metric_names();
   std::string known = "\"return\", \"length\"";
   if (h_->success_metric() >= 0) known += ", \"success\"";

@@ -357,7 +357,8 @@ TEST(Loop, ModelSelectionConfigErrorsNameTheKey) {
             "config key 'joint.select.at_most' names \"crashed\", which env.waypoints does not measure " + known);
   EXPECT_EQ(message({"joint.select.episodes=5", "joint.select.at_least.steps=\"many\""}),
             "config key 'joint.select.at_least.steps' must be a number, got \"many\"");
-  EXPECT_EQ(message({"joint.select.by=speed"}), "no error");  // nothing is validated
+  EXPECT_EQ(message({"joint.select.by=speed"}),  // named even while nothing is validated
+            "config key 'joint.select.by' names \"speed\", which env.waypoints does not measure " + known);
   EXPECT_EQ(message({"planner_training.select.every=0"}), "config key 'planner_training.select.every' must be at least 1");
   EXPECT_EQ(message({"joint.select.restarts=2"}),
             "config key 'joint.select.restarts' is 2, but 'joint.select.episodes' is 0: the best run is chosen by validation");
