@@ -22,7 +22,9 @@ const json& run_defaults() {
       "eval_episodes": 20,
       "success": 0.9,
       "updates_per_step": 1,
-      "keep_best": false
+      "keep_best": false,
+      "restarts": 1,
+      "restart_episodes": 100
     },
     "planner_training": {"epochs": 30, "episodes": 16, "select": {"episodes": 0, "every": 1, "by": "return", "at_most": {}, "at_least": {}, "restarts": 1}},
     "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true, "option_reward": "skill+env", "train_planner": true, "reset_replay": false,

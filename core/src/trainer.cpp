@@ -136,7 +136,7 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
   columns_ = {"stage", "epoch", "env_steps", "episodes", "mean_return", "mean_length", "success"};
   for (const auto& m : h_->metric_names()) columns_.push_back("m_" + m);
   for (const char* c : {"skill_success", "policy_loss", "value_loss", "entropy", "approx_kl", "temperature", "critic_loss",
-                        "val_return", "val_success"})
+                        "alone_return", "val_return", "val_success"})
     columns_.push_back(c);
   for (const auto& m : h_->metric_names()) columns_.push_back("val_m_" + m);
   fs::create_directories(opt_.out_dir);
@@ -155,6 +155,7 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
       s_->stage = "planner";
     }
   }
+  check_pretrain();
   if (!opt_.flat)
     for (const char* stage : {"planner_training", "joint"}) check_selection(stage);
   started_ = stage_started_ = last_report_ = now_seconds();
@@ -166,6 +167,17 @@ double Trainer::validation_value(const EvalReport& v, const std::string& name) c
   if (name == "return") return v.ret.mean;
   if (name == "length") return v.length.mean;
   return v.metrics.at(name == "success" ? h_->metric_names()[h_->success_metric()] : name).mean;
+}
+
+void Trainer::check_pretrain() const {
+  const auto& pc = opt_.config["pretrain"];
+  const uint32_t restarts = pc["restarts"];
+  if (restarts == 0) throw Error("config key 'pretrain.restarts' must be at least 1");
+  if (restarts > 1 && pc["keep_best"].get<bool>())
+    throw Error("config keys 'pretrain.restarts' and 'pretrain.keep_best' exclude each other: a skill keeps its best run "
+                "or its best evaluation, not both");
+  if (restarts > 1 && pc["restart_episodes"].get<uint32_t>() == 0)
+    throw Error("config key 'pretrain.restart_episodes' must be at least 1: the best run is chosen on them");
 }
 
 // Up front, so that a typo does not surface only after pre-training.
@@ -269,18 +281,26 @@ void Trainer::pretrain() {
   const uint32_t max_steps = pc["episode_steps"], eval_eps = pc["eval_episodes"], ups = pc["updates_per_step"];
   const double target = pc["success"];
   const bool keep_best = pc["keep_best"];
+  // A skill that misses its success target within the budget is trained again from its start,
+  // up to pretrain.restarts runs (each on its own episodes: skill_steps runs on across them), and
+  // keeps the run whose option, acting alone on the environment's own episodes, has the best
+  // mean return. (check_pretrain has vetted the keys.)
+  const uint32_t restarts = pc["restarts"], restart_eps = pc["restart_episodes"];
   Worker& w = h_->master();
   std::vector<double> obs(h_->obs_dim()), next(h_->obs_dim()), act(h_->act_dim());
   const uint64_t seed = opt_.config["seed"];
   for (; s_->skill < h_->option_count(); ++s_->skill, s_->skill_steps = 0, s_->epoch = 0) {
     const uint32_t k = s_->skill;
     Policy& pol = *w.options[k];
-    const std::string stage = "pretrain/" + h_->option_names()[k];
+    const std::string& name = h_->option_names()[k];
+    const std::string stage = "pretrain/" + name;
     const uint32_t chunks = static_cast<uint32_t>((budget + eval_every - 1) / eval_every);
+    if (restarts > 1 && s_->skill_steps == 0) s_->restart_from = pol.save(HLR_POLICY_SAVE_REPLAY);
     bool reached = false;
-    while (s_->skill_steps < budget && !reached) {
+    while (s_->skill_steps < budget * restarts && !reached) {
       // One chunk of eval_every steps, then evaluate, log and checkpoint.
-      const uint64_t chunk_end = std::min<uint64_t>(budget, s_->skill_steps + eval_every);
+      const uint64_t run = s_->skill_steps / budget, run_end = (run + 1) * budget;
+      const uint64_t chunk_end = std::min<uint64_t>(run_end, s_->skill_steps + eval_every);
       double critic_loss = 0;
       uint32_t n_upd = 0;
       while (s_->skill_steps < chunk_end) {
@@ -310,22 +330,33 @@ void Trainer::pretrain() {
         s_->best_score = success, s_->best_epoch = s_->epoch, s_->best = pol.save(HLR_POLICY_SAVE_REPLAY);
       std::map<std::string, double> m{{"skill_success", success}};
       if (n_upd) m["critic_loss"] = critic_loss / n_upd;
+      const bool run_ends = !reached && s_->skill_steps == run_end;
+      if (restarts > 1 && run_ends) {
+        const double score = evaluate_option(k, restart_eps).ret.mean;
+        m["alone_return"] = score;
+        if (s_->best.empty() || score >= s_->best_score)  // the later of equals: on more episodes
+          s_->best_score = score, s_->best_epoch = static_cast<uint32_t>(run + 1), s_->best = pol.save(HLR_POLICY_SAVE_REPLAY);
+        if (run + 1 < restarts) pol.load(s_->restart_from);
+      }
       add_row(stage, s_->epoch, m);
-      report(stage, s_->epoch, chunks, m);
-      if (reached || s_->skill_steps >= budget) break;
+      report(stage, s_->epoch, chunks * restarts, m);
+      if (reached || s_->skill_steps >= budget * restarts) break;
       save_checkpoint();
     }
     if (!reached && opt_.progress)
-      std::fprintf(stderr, "note: skill '%s' did not reach success %.2f within %llu steps\n", h_->option_names()[k].c_str(),
-                   target, static_cast<unsigned long long>(budget));
-    if (!reached && !s_->best.empty() && s_->best_epoch != s_->epoch) {
-      // The last evaluation was not the best: the pool gets the policy that evaluated best.
+      std::fprintf(stderr, "note: skill '%s' did not reach success %.2f within %llu steps%s\n", name.c_str(), target,
+                   static_cast<unsigned long long>(budget), restarts > 1 ? " in any run" : "");
+    // Not reached: the pool gets the policy that evaluated best (keep_best), or the best run
+    // (restarts), when that is not the last one. Reached: the policy that reached it.
+    const uint32_t last = restarts > 1 ? restarts : s_->epoch;
+    if (!reached && !s_->best.empty() && s_->best_epoch != last) {
       pol.load(s_->best);
       if (opt_.progress)
-        std::fprintf(stderr, "note: skill '%s' keeps its evaluation %u of %u (success %.3f)\n", h_->option_names()[k].c_str(),
-                     s_->best_epoch, s_->epoch, s_->best_score);
+        std::fprintf(stderr, "note: skill '%s' keeps its %s %u of %u (%s %.3f)\n", name.c_str(),
+                     restarts > 1 ? "run" : "evaluation", s_->best_epoch, last, restarts > 1 ? "alone return" : "success",
+                     s_->best_score);
     }
-    s_->best_score = 0, s_->best_epoch = 0, s_->best.clear();
+    s_->best_score = 0, s_->best_epoch = 0, s_->best.clear(), s_->restart_from.clear();
     if (s_->skill + 1 < h_->option_count()) {
       // Save with the next skill as the resume point.
       ++s_->skill;
@@ -547,7 +578,7 @@ void Trainer::train_flat() {
         std::swap(obs, next);
       }
     }
-    EvalReport e = evaluate_flat(opt_.config["pretrain"]["eval_episodes"]);
+    EvalReport e = evaluate(opt_.config["pretrain"]["eval_episodes"]);
     std::map<std::string, double> m{{"mean_return", e.ret.mean}, {"mean_length", e.length.mean}};
     for (const auto& [k, v] : e.metrics) m["m_" + k] = v.mean;
     if (h_->success_metric() >= 0) m["success"] = e.metrics[h_->metric_names()[h_->success_metric()]].mean;
@@ -558,7 +589,9 @@ void Trainer::train_flat() {
   }
 }
 
-EvalReport Trainer::evaluate_flat(uint32_t episodes) {
+// One policy acting on the environment's own episodes, every step: the flat baseline, or an
+// option on its own (pretrain.restarts).
+EvalReport Trainer::evaluate_alone(Policy& policy, const std::string& name, uint64_t first_seed, uint32_t episodes) {
   Worker& w = h_->master();
   std::vector<double> obs(h_->obs_dim()), act(h_->act_dim()), m(h_->metric_names().size());
   std::vector<double> rets, lens;
@@ -566,11 +599,11 @@ EvalReport Trainer::evaluate_flat(uint32_t episodes) {
   double t0 = now_seconds();
   uint64_t steps = 0, ended = 0;
   for (uint32_t e = 0; e < episodes; ++e) {
-    w.env->reset(Rng::derive(opt_.config["seed"], 999) + e, obs.data());
+    w.env->reset(first_seed + e, obs.data());
     double ret = 0;
     uint32_t len = 0;
     for (;;) {
-      flat_->act(1, obs.data(), false, act.data());
+      policy.act(1, obs.data(), false, act.data());
       hlr_step_result r = w.env->step(act.data(), obs.data());
       ret += r.reward;
       ++len;
@@ -590,15 +623,20 @@ EvalReport Trainer::evaluate_flat(uint32_t episodes) {
   for (size_t i = 0; i < m.size(); ++i) rep.metrics[h_->metric_names()[i]] = summarise(per[i]);
   rep.seconds = now_seconds() - t0;
   rep.steps_per_second = rep.seconds > 0 ? steps / rep.seconds : 0;
-  rep.option_share["flat"] = 1.0;
-  rep.terminated_in["flat"] = episodes ? static_cast<double>(ended) / episodes : 0.0;
+  rep.option_share[name] = 1.0;
+  rep.terminated_in[name] = episodes ? static_cast<double>(ended) / episodes : 0.0;
   return rep;
 }
 
 // ------------------------------------------------------------------ evaluation
 
+EvalReport Trainer::evaluate_option(uint32_t skill, uint32_t episodes) {
+  return evaluate_alone(*h_->master().options.at(skill), h_->option_names().at(skill),
+                        Rng::derive(opt_.config["seed"], 997), episodes);
+}
+
 EvalReport Trainer::evaluate(uint32_t episodes) {
-  if (flat_) return evaluate_flat(episodes);
+  if (flat_) return evaluate_alone(*flat_, "flat", Rng::derive(opt_.config["seed"], 999), episodes);
   return evaluate_on(Rng::derive(opt_.config["seed"], 999), episodes);
 }
 

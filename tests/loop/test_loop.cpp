@@ -146,6 +146,48 @@ std::vector<std::vector<std::string>> csv_rows(const std::string& path, const st
   return rows;
 }
 
+TEST(Loop, PreTrainingRestartsASkillThatMissesItsTargetAndKeepsItsBestRun) {
+  // With an unreachable target every skill trains its budget 3 times from its start; each run
+  // ends with the option acting alone on 10 of the environment's episodes, and the pool holds
+  // the run with the best mean return (the last of equals). The first run is pre-training
+  // without restarts, evaluation for evaluation.
+  const std::vector<std::string> base = {"pretrain.success=2", "pretrain.eval_episodes=5"};
+  std::vector<std::string> three = base;
+  three.insert(three.end(), {"pretrain.restarts=3", "pretrain.restart_episodes=10"});
+  std::string a = tmpdir("pre-1"), b = tmpdir("pre-3");
+  TrainOptions oa = small(a, base), ob = small(b, three);
+  oa.pretrain_only = ob.pretrain_only = true;
+  Trainer(registry(), oa).run();
+  Trainer t(registry(), ob);
+  t.run();
+  size_t sc = 0, ac = 0;
+  const auto one = csv_rows(a + "/metrics.csv", "skill_success", sc);
+  const auto rows = csv_rows(b + "/metrics.csv", "alone_return", ac);
+  const auto& names = t.hierarchy().option_names();
+  bool kept_earlier = false;
+  for (uint32_t k = 0; k < names.size(); ++k) {
+    std::vector<std::vector<std::string>> mine, first;
+    for (const auto& r : rows) if (r[0] == "pretrain/" + names[k]) mine.push_back(r);
+    for (const auto& r : one) if (r[0] == "pretrain/" + names[k]) first.push_back(r);
+    ASSERT_EQ(first.size(), 3u) << names[k];  // 1500 steps, evaluated every 500
+    ASSERT_EQ(mine.size(), 9u) << names[k];
+    if (k == 0) {  // later skills see other episodes: the first one's restarts used some
+      for (size_t i = 0; i < 3; ++i) EXPECT_EQ(mine[i][sc], first[i][sc]) << names[k] << " evaluation " << i;
+    }
+    std::vector<double> runs;
+    for (size_t i = 0; i < mine.size(); ++i) {
+      EXPECT_EQ(mine[i][ac].empty(), i % 3 != 2) << names[k] << " row " << i;
+      if (i % 3 == 2) runs.push_back(std::stod(mine[i][ac]));
+    }
+    const size_t best = 2 - (std::max_element(runs.rbegin(), runs.rend()) - runs.rbegin());
+    if (best < 2) kept_earlier = true;
+    EXPECT_NEAR(t.evaluate_option(k, 10).ret.mean, runs[best], 1e-8 * (1 + std::abs(runs[best]))) << names[k];
+  }
+  EXPECT_TRUE(kept_earlier) << "not vacuous: some skill keeps a run before its last";
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
 TEST(Loop, ModelSelectionEndsAStageWithItsBestValidatedComponents) {
   // Validated every second epoch in both stages: each stage ends with the components of its
   // best validation (the later of equals), which is the state a run cut short at that epoch
@@ -337,7 +379,7 @@ TEST(Loop, SweepRunsEachSeedAsItsOwnRunWithAnyNumberOfJobs) {
   }
 }
 
-TEST(Loop, ModelSelectionConfigErrorsNameTheKey) {
+TEST(Loop, SelectionAndRestartConfigErrorsNameTheKey) {
   // Named when the trainer is made, before any stage runs.
   auto message = [](std::vector<std::string> sets) {
     std::string d = tmpdir("select-bad");
@@ -360,15 +402,24 @@ TEST(Loop, ModelSelectionConfigErrorsNameTheKey) {
   EXPECT_EQ(message({"joint.select.by=speed"}),  // named even while nothing is validated
             "config key 'joint.select.by' names \"speed\", which env.waypoints does not measure " + known);
   EXPECT_EQ(message({"planner_training.select.every=0"}), "config key 'planner_training.select.every' must be at least 1");
+  EXPECT_EQ(message({"pretrain.restarts=0"}), "config key 'pretrain.restarts' must be at least 1");
+  EXPECT_EQ(message({"pretrain.restarts=2", "pretrain.keep_best=true"}),
+            "config keys 'pretrain.restarts' and 'pretrain.keep_best' exclude each other: a skill keeps its best run or "
+            "its best evaluation, not both");
+  EXPECT_EQ(message({"pretrain.restarts=2", "pretrain.restart_episodes=0"}),
+            "config key 'pretrain.restart_episodes' must be at least 1: the best run is chosen on them");
   EXPECT_EQ(message({"joint.select.restarts=2"}),
             "config key 'joint.select.restarts' is 2, but 'joint.select.episodes' is 0: the best run is chosen by validation");
 }
 
 TEST(Loop, InterruptThenResumeIsBitForBit) {
   // Interrupted in the planner stage, in pre-training while a best-evaluated policy is kept
-  // (go_to_b has peaked at its second-to-last evaluation, see the test above), and in the joint
+  // (go_to_b has peaked at its second-to-last evaluation, see the test above), in a skill's
+  // second pre-training run (pretrain.restarts) while its first is kept, and in the joint
   // stage's second run (select.restarts) while model selection holds a kept state.
   const std::vector<std::string> keeping = {"pretrain.eval_every=250", "pretrain.eval_episodes=5", "pretrain.success=2"};
+  const std::vector<std::string> restarting = {"pretrain.success=2", "pretrain.eval_episodes=5", "pretrain.restarts=3",
+                                               "pretrain.restart_episodes=10"};
   struct Cut {
     const char* stage;
     uint32_t epoch;
@@ -376,7 +427,8 @@ TEST(Loop, InterruptThenResumeIsBitForBit) {
   };
   const std::vector<std::string> selecting = {"joint.epochs=3", "joint.select.episodes=10", "joint.select.every=2",
                                               "joint.select.restarts=2"};
-  for (const Cut& at : {Cut{"planner", 2, {}}, Cut{"pretrain/go_to_b", 5, keeping}, Cut{"joint", 4, selecting}}) {
+  for (const Cut& at : {Cut{"planner", 2, {}}, Cut{"pretrain/go_to_b", 5, keeping}, Cut{"pretrain/go_to_a", 5, restarting},
+                        Cut{"joint", 4, selecting}}) {
     std::string ref = tmpdir("ref"), cut = tmpdir("cut");
     Trainer(registry(), small(ref, at.sets)).run();
     std::atomic<bool> stop{false};

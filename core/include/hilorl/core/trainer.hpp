@@ -78,6 +78,9 @@ class Trainer {
   // The pre-training evaluation of option `skill`: the fraction of `episodes` seeded skill
   // episodes (deterministic actions) that reach the skill's done test.
   double skill_success(uint32_t skill, uint32_t episodes);
+  // Option `skill` acting alone on `episodes` of the environment's own episodes (deterministic,
+  // the episodes pretrain.restarts compares its runs on).
+  EvalReport evaluate_option(uint32_t skill, uint32_t episodes);
   Hierarchy& hierarchy() { return *h_; }
   const nlohmann::json& config() const { return opt_.config; }
   const std::string& out_dir() const { return opt_.out_dir; }
@@ -89,7 +92,7 @@ class Trainer {
   void pretrain();
   void train_planner(bool joint);
   void train_flat();
-  EvalReport evaluate_flat(uint32_t episodes);
+  EvalReport evaluate_alone(Policy& policy, const std::string& name, uint64_t first_seed, uint32_t episodes);
   EvalReport evaluate_on(uint64_t first_seed, uint32_t episodes);
   std::vector<uint8_t> snapshot();
   void restore(const std::vector<uint8_t>& snap);
@@ -103,6 +106,7 @@ class Trainer {
   void write_pool();
   void load_pool(const std::string& dir);
   void check_interrupt() const;
+  void check_pretrain() const;
   void check_selection(const std::string& stage) const;
   double validation_value(const EvalReport& v, const std::string& name) const;
   void report(const std::string& stage, uint32_t epoch, uint32_t epochs, const std::map<std::string, double>& m);
