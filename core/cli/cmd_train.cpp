@@ -1,4 +1,5 @@
 // pretrain | train | eval: the training stages and evaluation of a run directory.
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -169,13 +170,29 @@ void add_train(CLI::App& app, Context& ctx) {
   auto episodes = std::make_shared<uint32_t>(100);
   auto ev_json = std::make_shared<bool>(false);
   auto ev_workers = std::make_shared<int>(0);
+  auto ev_option = std::make_shared<std::string>();
   ev->add_option("--run", *run_dir, "Run directory")->required();
+  ev->add_option("--option", *ev_option,
+                 "Evaluate this option policy acting alone on the environment's episodes instead of the hierarchy "
+                 "(the episodes pretrain.restarts scores its runs on)");
   ev->add_option("--episodes", *episodes, "Episodes")->capture_default_str();
   ev->add_option("--workers", *ev_workers, "Rollout worker threads");
   ev->add_flag("--json", *ev_json, "Print JSON (episodes, mean_return, mean_length, metrics with 95 % intervals, option_share, terminated_in)");
-  ev->callback([&ctx, run_dir, episodes, ev_json, ev_workers] {
+  ev->callback([&ctx, run_dir, episodes, ev_json, ev_workers, ev_option] {
     auto t = Trainer::open_run(ctx.registry(), *run_dir, *ev_workers);
-    EvalReport r = t->evaluate(*episodes);
+    EvalReport r;
+    if (ev_option->empty()) {
+      r = t->evaluate(*episodes);
+    } else {
+      const auto& names = t->hierarchy().option_names();
+      const auto it = std::find(names.begin(), names.end(), *ev_option);
+      if (it == names.end()) {
+        std::string known;
+        for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+        throw Error("--option '" + *ev_option + "': " + *run_dir + " has no such option (its options: " + known + ")");
+      }
+      r = t->evaluate_option(static_cast<uint32_t>(it - names.begin()), *episodes);
+    }
     if (*ev_json) std::printf("%s\n", r.to_json().dump(2).c_str());
     else print_eval(r, *run_dir);
   });

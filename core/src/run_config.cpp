@@ -185,10 +185,14 @@ void check(const json& cfg) {
 
 }  // namespace
 
-json resolve_run_config_over(const json& base, const std::string& file_json, const std::vector<std::string>& sets) {
-  // Over the defaults, so that keys added since the base was written get their defaults.
+json complete_run_config(const json& stored, const std::string& where) {
   json cfg = run_defaults();
-  merge(cfg, base, "base");
+  merge(cfg, stored, where);
+  return cfg;
+}
+
+json resolve_run_config_over(const json& base, const std::string& file_json, const std::vector<std::string>& sets) {
+  json cfg = complete_run_config(base, "base");
   const json id = cfg["env"]["id"];
   merge(cfg, parse_file(file_json), "config");
   for (const auto& s : sets) merge(cfg, parse_set(s), "--set");

@@ -8,6 +8,7 @@
 
 #include "hilorl/core/checkpoint.hpp"
 #include "hilorl/core/ppo.hpp"
+#include "hilorl/core/run_config.hpp"
 #include "hilorl/core/volley.hpp"
 #include "hilorl/cpp/plugin.hpp"
 
@@ -761,7 +762,7 @@ void Trainer::load_checkpoint(const std::string& path) {
     const uint32_t version = read_state_header(r);
     std::string saved_config = r.get_string();
     // The worker count does not change results (rollouts are seeded per episode), so it may differ.
-    nlohmann::json a = nlohmann::json::parse(saved_config), b = opt_.config;
+    nlohmann::json a = complete_run_config(nlohmann::json::parse(saved_config), path), b = opt_.config;
     a.erase("workers");
     b.erase("workers");
     if (a != b)
@@ -819,6 +820,7 @@ std::unique_ptr<Trainer> Trainer::open_run(const Registry& registry, const std::
   } catch (const nlohmann::json::exception& e) {
     throw Error(run_dir + "/config.json: " + e.what());
   }
+  o.config = complete_run_config(o.config, run_dir + "/config.json");
   // Load without re-running anything; the stored config must match the checkpoint's, so the
   // worker count is applied after the load.
   o.out_dir = run_dir;

@@ -521,6 +521,40 @@ TEST(Loop, TruncatedOrCorruptedCheckpointIsAnErrorThatSaysSo) {
   fs::remove_all(d);
 }
 
+TEST(Loop, ARunWrittenBeforeKeysWereAddedOpensAndResumesWithTheirDefaults) {
+  // A run whose config.json and checkpoint lack keys added since (here pretrain.restarts,
+  // pretrain.restart_episodes and joint.select's bounds) reads them as their defaults: it opens,
+  // evaluates as before, and resumes under today's resolved config.
+  std::string d = tmpdir("older");
+  const std::vector<std::string> sets = {"joint.epochs=1", "planner_training.epochs=1"};
+  Trainer(registry(), small(d, sets)).run();
+  const EvalReport now = Trainer::open_run(registry(), d, 1)->evaluate(5);
+  nlohmann::json old = nlohmann::json::parse(slurp(d + "/config.json"));
+  old["pretrain"].erase("restarts");
+  old["pretrain"].erase("restart_episodes");
+  old["joint"]["select"].erase("at_most");
+  old["joint"]["select"].erase("at_least");
+  write_file_atomic(d + "/config.json", old.dump(2) + "\n");
+  const std::string ck = d + "/checkpoint.bin";
+  const std::vector<uint8_t> payload = open_checkpoint(read_file(ck), ck);
+  sdk::Reader r(payload.data(), payload.size(), ck);
+  r.get<uint32_t>(), r.get<uint32_t>();
+  const size_t after = 8 + 8 + r.get_string().size();
+  sdk::Writer w;
+  w.bytes.assign(payload.begin(), payload.begin() + 8);
+  w.put_string(old.dump());
+  w.bytes.insert(w.bytes.end(), payload.begin() + after, payload.end());
+  const std::vector<uint8_t> file = seal_checkpoint(w.bytes);
+  write_file_atomic(ck, file.data(), file.size());
+  const EvalReport then = Trainer::open_run(registry(), d, 1)->evaluate(5);
+  EXPECT_EQ(then.ret.mean, now.ret.mean);
+  EXPECT_EQ(then.metrics.at("success").mean, now.metrics.at("success").mean);
+  TrainOptions o = small(d, sets);
+  o.resume = true;
+  EXPECT_EQ(Trainer(registry(), o).run().ret.mean, Trainer::open_run(registry(), d, 1)->evaluate(10).ret.mean);
+  fs::remove_all(d);
+}
+
 TEST(Loop, ChangingAComponentDropsTheConfigOfTheOneItReplaces) {
   // The highway preset configures planner.dlm; planner.mlp would reject its keys.
   json c = resolve_run_config("env.highway", "", {"planner.id=planner.mlp"});

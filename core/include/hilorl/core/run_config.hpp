@@ -21,6 +21,9 @@ json env_preset(const std::string& env_id);
 // `env_id` may be empty (then the file or the sets must give env.id). Each set is "a.b.c=value",
 // value parsed as JSON when it parses, else taken as a string.
 json resolve_run_config(const std::string& env_id, const std::string& file_json, const std::vector<std::string>& sets);
+// A run's stored config over the defaults: keys added since it was written get their defaults
+// (which keep the behaviour of the build that wrote it). `where` names it in errors.
+json complete_run_config(const json& stored, const std::string& where);
 // The same over a resolved config (a run's config.json, for fine-tuning it) instead of the
 // defaults and the preset; the environment stays the base's.
 json resolve_run_config_over(const json& base, const std::string& file_json, const std::vector<std::string>& sets);
