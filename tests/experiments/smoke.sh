@@ -23,6 +23,9 @@ train() {  # name, then hilorl train arguments
 train highway --config "$exp/highway.json"
 train highway_star --config "$exp/highway.json" --no-joint
 train highway_flat --config "$exp/highway.json" --flat
+# An option alone (docs/results.md's "accelerate alone")
+"$hilorl" eval --run "$work/highway" --option accelerate --episodes 2 --json > "$work/alone.json"
+grep -q '"accelerate": 1.0' "$work/alone.json"
 # Table 2: the MLP planner
 train highway_mlp --config "$exp/highway_mlp.json"
 # The hand-written planner over the same skills (what the options can do under a known rule)
