@@ -71,7 +71,7 @@ json env_preset(const std::string& env_id) {
       "volley": 3,
       "planner": {"config": {"depth": 7, "temperature_decay": 0.96, "temperature_min": 0.05, "restart_at_min": false}},
       "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "gamma": 0.99, "actor_lr": 0.0005, "critic_lr": 0.0005, "buffer_size": 50000}},
-      "pretrain": {"steps": 150000, "episode_steps": 60, "eval_every": 3000, "success": 0.9},
+      "pretrain": {"steps": 150000, "episode_steps": 60, "eval_every": 3000, "success": 0.9, "restarts": 3},
       "planner_training": {"epochs": 60, "episodes": 32},
       "joint": {"epochs": 20, "episodes": 16, "reset_replay": true, "select": {"episodes": 500, "every": 20, "restarts": 4}},
       "eval": {"episodes": 500},
