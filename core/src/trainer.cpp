@@ -192,8 +192,9 @@ void Trainer::check_selection(const std::string& stage) const {
     throw Error("config key '" + key + ".restarts' is " + std::to_string(restarts) + ", but '" + key +
                 ".episodes' is 0: the best run is chosen by validation");
   const auto& names = h_->metric_names();
+  const bool named_success = std::find(names.begin(), names.end(), "success") != names.end();
   std::string known = "\"return\", \"length\"";
-  if (h_->success_metric() >= 0) known += ", \"success\"";
+  if (h_->success_metric() >= 0 && !named_success) known += ", \"success\"";  // else listed as a metric
   for (const auto& n : names) known += ", \"" + n + "\"";
   const auto check_name = [&](const std::string& where, const std::string& name) {
     const bool ok = name == "return" || name == "length" || (name == "success" && h_->success_metric() >= 0) ||

@@ -392,7 +392,7 @@ TEST(Loop, SelectionAndRestartConfigErrorsNameTheKey) {
     fs::remove_all(d);
     return std::string("no error");
   };
-  const std::string known = "(one of \"return\", \"length\", \"success\", \"success\", \"visited_a\", \"has_key\", \"steps\")";
+  const std::string known = "(one of \"return\", \"length\", \"success\", \"visited_a\", \"has_key\", \"steps\")";
   EXPECT_EQ(message({"joint.select.episodes=5", "joint.select.by=speed"}),
             "config key 'joint.select.by' names \"speed\", which env.waypoints does not measure " + known);
   EXPECT_EQ(message({"joint.select.episodes=5", "joint.select.at_most.crashed=0.1"}),
