@@ -16,8 +16,7 @@ std::string write_run_report(Trainer* t, const std::string& run_dir, uint32_t fr
     in.frames_note = "No frames: the trained run could not be loaded.";
   } else {
     try {
-      VolleyParams vp;
-      vp.volley = t->config()["volley"];
+      const VolleyParams vp = VolleyParams::from(t->config());
       // The first evaluation episode (Trainer::evaluate seeds its episodes the same way).
       in.frames = render_episode_frames(t->hierarchy(), vp, Rng::derive(t->config()["seed"], 999), frames);
       if (in.frames.empty())

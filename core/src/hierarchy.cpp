@@ -19,8 +19,9 @@ std::unique_ptr<Worker> Hierarchy::make_worker(const Registry& reg, const nlohma
   auto w = std::make_unique<Worker>();
   w->env = std::make_unique<Environment>(reg.get(cfg["env"]["id"], HLR_KIND_ENV), cfg["env"]["config"].dump(), host);
   const hlr_env_spec& spec = w->env->spec();
+  if (!with_planner) return w;  // the flat baseline acts on the environment alone
   if (spec.skill_count == 0)
-    throw Error(w->env->id() + " has no skills: the hierarchy needs one option per skill");
+    throw Error(w->env->id() + " has no skills: the hierarchy needs one option per skill (--flat trains without)");
   for (const auto& p : cfg["predicates"]) {
     std::string pcfg;
     if (p["config"].is_string() && p["config"] == "env-default") {
@@ -34,11 +35,9 @@ std::unique_ptr<Worker> Hierarchy::make_worker(const Registry& reg, const nlohma
   }
   uint32_t n_preds = 0;
   for (auto& g : w->generators) n_preds += g->count();
-  if (with_planner) {
-    if (n_preds == 0) throw Error("predicates: the generators produce no predicates");
-    w->planner = std::make_unique<Planner>(reg.get(cfg["planner"]["id"], HLR_KIND_PLANNER), cfg["planner"]["config"].dump(),
-                                           host, n_preds, spec.skill_count, Rng::derive(seed, 2));
-  }
+  if (n_preds == 0) throw Error("predicates: the generators produce no predicates");
+  w->planner = std::make_unique<Planner>(reg.get(cfg["planner"]["id"], HLR_KIND_PLANNER), cfg["planner"]["config"].dump(),
+                                         host, n_preds, spec.skill_count, Rng::derive(seed, 2));
   for (uint32_t k = 0; k < spec.skill_count; ++k)
     w->options.push_back(std::make_unique<Policy>(reg.get(cfg["policy"]["id"], HLR_KIND_POLICY), cfg["policy"]["config"].dump(),
                                                   host, spec.observation, spec.action, Rng::derive(seed, 100 + k)));
@@ -52,7 +51,7 @@ Hierarchy::Hierarchy(const Registry& reg, const nlohmann::json& cfg, int workers
   const hlr_env_spec& spec = m.env->spec();
   obs_dim_ = spec.observation.dim;
   act_dim_ = spec.action.dim;
-  option_names_ = m.env->skill_names();
+  if (with_planner) option_names_ = m.env->skill_names();
   metric_names_ = m.env->metric_names();
   success_metric_ = spec.success_metric < spec.metric_count ? static_cast<int>(spec.success_metric) : -1;
   for (auto& g : m.generators)

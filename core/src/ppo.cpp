@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "hilorl/core/error.hpp"
+
 namespace hilorl {
 
 PpoParams PpoParams::from(const nlohmann::json& j) {
@@ -17,6 +19,10 @@ PpoParams PpoParams::from(const nlohmann::json& j) {
   p.value_coef = j["value_coef"];
   p.epochs = j["epochs"];
   p.minibatch = j["minibatch"];
+  const std::string ratio = j["ratio"];
+  if (ratio != "common_noise" && ratio != "collected")
+    throw Error("config key 'ppo.ratio': expected \"common_noise\" or \"collected\", got \"" + ratio + "\"");
+  p.common_noise = ratio == "common_noise";
   return p;
 }
 
@@ -74,6 +80,16 @@ PpoStats ppo_update(Hierarchy& h, const std::vector<Episode>& episodes, const Pp
   std::vector<uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
   std::vector<double> mbP(size_t(mb_max) * np), logits(size_t(mb_max) * no), dlogits(size_t(mb_max) * no), dv(mb_max);
+  // The training model is stochastic (the DLM's Gumbel noise and dropout): the ratio compares
+  // the collection-time parameters with the current ones under the same noise draw, so that it
+  // is exactly 1 before the first step and clipping measures the update, not the noise.
+  std::vector<double> collected_params, old_logits;
+  if (p.common_noise) collected_params.assign(pp.params, pp.params + pp.count), old_logits.resize(logits.size());
+  auto log_prob = [&](double* z, uint32_t i) {  // z: one row of logits, becomes probabilities
+    mask_unavailable(z, &available[size_t(i) * no], no);  // the choice was among these
+    softmax(z, no);
+    return std::log(std::max(z[option[i]], 1e-300));
+  };
   uint32_t updates = 0;
   for (uint32_t epoch = 0; epoch < p.epochs; ++epoch) {
     for (uint32_t i = n - 1; i > 0; --i) std::swap(order[i], order[rng.next() % (i + 1)]);
@@ -82,22 +98,28 @@ PpoStats ppo_update(Hierarchy& h, const std::vector<Episode>& episodes, const Pp
       for (uint32_t k = 0; k < m; ++k) std::copy_n(&P[size_t(order[s + k]) * np], np, &mbP[size_t(k) * np]);
 
       // Policy: clipped surrogate and entropy bonus; d loss / d logits by hand.
-      planner.forward(m, mbP.data(), true, rng.next(), logits.data());
+      const uint64_t noise = rng.next();
+      if (p.common_noise) {
+        std::swap_ranges(pp.params, pp.params + pp.count, collected_params.begin());
+        planner.forward(m, mbP.data(), true, noise, old_logits.data());
+        std::swap_ranges(pp.params, pp.params + pp.count, collected_params.begin());
+      }
+      planner.forward(m, mbP.data(), true, noise, logits.data());  // the forward backward() uses
       double pl = 0, ent = 0, kl = 0, clipped = 0;
       for (uint32_t k = 0; k < m; ++k) {
         const uint32_t i = order[s + k], a = option[i];
         double* z = &logits[size_t(k) * no];
         double* dz = &dlogits[size_t(k) * no];
-        mask_unavailable(z, &available[size_t(i) * no], no);  // the choice was among these
-        softmax(z, no);  // z now holds probabilities
-        double logp = std::log(std::max(z[a], 1e-300)), H = 0;
+        const double logp = log_prob(z, i);  // z now holds probabilities
+        const double logp_old = p.common_noise ? log_prob(&old_logits[size_t(k) * no], i) : old_logp[i];
+        double H = 0;
         for (uint32_t c = 0; c < no; ++c) H -= z[c] > 0 ? z[c] * std::log(z[c]) : 0.0;
-        double ratio = std::exp(logp - old_logp[i]), A = adv[i];
+        double ratio = std::exp(logp - logp_old), A = adv[i];
         double unclipped = ratio * A, clipped_term = std::clamp(ratio, 1 - p.clip, 1 + p.clip) * A;
         bool active = unclipped <= clipped_term;  // the min picks the unclipped term: gradient flows
         pl += -std::min(unclipped, clipped_term);
         ent += H;
-        kl += old_logp[i] - logp;
+        kl += logp_old - logp;
         clipped += std::abs(ratio - 1) > p.clip;
         double dlogp = active ? -ratio * A : 0.0;
         for (uint32_t c = 0; c < no; ++c) {

@@ -15,6 +15,7 @@ const json& run_defaults() {
     "planner": {"id": "planner.dlm", "config": {}},
     "policy": {"id": "policy.ddpg", "config": {}},
     "volley": 4,
+    "volley_ends_at_done": false,
     "pretrain": {
       "steps": 20000,
       "episode_steps": 50,
@@ -44,7 +45,8 @@ const json& run_defaults() {
       "value_coef": 0.5,
       "max_grad_norm": 0.5,
       "critic_hidden": [64, 64],
-      "success_threshold": 0.5
+      "success_threshold": 0.5,
+      "ratio": "common_noise"
     },
     "eval": {"episodes": 100},
     "automaton": {"traces": 2000, "replay_episodes": 100}
@@ -212,6 +214,14 @@ json resolve_run_config(const std::string& env_id, const std::string& file_json,
   for (const auto& s : set_objs)
     if (s.contains("env") && s["env"].is_object() && s["env"].contains("id")) id = s["env"]["id"].get<std::string>();
   if (id.empty()) id = cfg["env"]["id"].get<std::string>();
+  // The file's and the sets' environment config apply to the environment chosen, even when
+  // they name another one (`--config fetch_pick_place.json --env env.fetch_ode` runs the
+  // file's experiment on ODE): renaming it first keeps the merge from dropping that config.
+  auto retarget = [&](json& j) {
+    if (j.is_object() && j.contains("env") && j["env"].is_object() && j["env"].contains("id")) j["env"]["id"] = id;
+  };
+  retarget(file);
+  for (auto& s : set_objs) retarget(s);
   merge(cfg, env_preset(id), "preset");
   merge(cfg, file, "config");
   for (size_t i = 0; i < sets.size(); ++i) merge(cfg, set_objs[i], "--set");

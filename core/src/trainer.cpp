@@ -415,8 +415,7 @@ void Trainer::train_planner(bool joint) {
   const uint32_t per_run = sc["epochs"], episodes = sc["episodes"], restarts = sc["select"]["restarts"];
   const uint32_t epochs = per_run * restarts;
   const PpoParams ppo = PpoParams::from(cfg["ppo"]);
-  VolleyParams vp;
-  vp.volley = cfg["volley"];
+  VolleyParams vp = VolleyParams::from(cfg);
   if (joint) {
     vp.alpha = sc["alpha"];
     vp.explore = sc["explore"];
@@ -643,8 +642,7 @@ EvalReport Trainer::evaluate(uint32_t episodes) {
 }
 
 EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes) {
-  VolleyParams vp;
-  vp.volley = opt_.config["volley"];
+  const VolleyParams vp = VolleyParams::from(opt_.config);
   double t0 = now_seconds();
   std::vector<Episode> eps = run_volley_episodes(*h_, first_seed, episodes, VolleyMode::evaluate, vp);
   EvalReport rep;
@@ -789,6 +787,11 @@ void Trainer::load_components(sdk::Reader& r, const std::string& path) {
     h_->master().planner->load(r.get_vector<uint8_t>());
   }
   uint32_t n = r.get<uint32_t>();
+  if (flat) {
+    // Flat runs written by older builds also saved the (unused) options of a hierarchy.
+    for (uint32_t k = 0; k < n; ++k) r.get_vector<uint8_t>();
+    n = 0;
+  }
   if (n != h_->option_count())
     throw Error(path + ": checkpoint has " + std::to_string(n) + " options, the environment has " + std::to_string(h_->option_count()));
   for (auto& o : h_->master().options) o->load(r.get_vector<uint8_t>());

@@ -21,6 +21,13 @@ void mask_unavailable(double* logits, const uint32_t* available, uint32_t n) {
     if (!available[c]) logits[c] = -std::numeric_limits<double>::infinity();
 }
 
+VolleyParams VolleyParams::from(const nlohmann::json& cfg) {
+  VolleyParams p;
+  p.volley = cfg["volley"];
+  p.ends_at_done = cfg["volley_ends_at_done"];
+  return p;
+}
+
 namespace {
 
 double critic_value(Hierarchy& h, const double* preds) { return h.critic.forward(preds, 1)[0]; }
@@ -72,7 +79,8 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
     // The critic is shared; only joint mode (one worker) reads it during the rollout. PPO computes
     // the values of collected volleys afterwards, in one batch.
     double w_prev = joint ? critic_value(h, preds.data()) : 0.0;
-    for (uint32_t j = 0; j < p.volley && !done; ++j) {
+    bool option_done = false;
+    for (uint32_t j = 0; j < p.volley && !done && !option_done; ++j) {
       option.act(1, obs.data(), joint && p.explore, act.data());
       hlr_step_result r = w.env->step(act.data(), next.data());
       w.predicates(next.data(), next_preds.data());
@@ -100,6 +108,12 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
         w_prev = w_next;
       }
       if (done) ep.terminated = r.terminated;
+      if (p.ends_at_done && !done) {
+        double shaped = 0;
+        uint32_t skill_done = 0;
+        w.env->skill_status(v.option, &shaped, &skill_done);
+        option_done = skill_done != 0;  // the option terminates; the planner decides again
+      }
       std::swap(obs, next);
       std::swap(preds, next_preds);
     }

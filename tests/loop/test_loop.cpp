@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "hilorl/core/checkpoint.hpp"
+#include "hilorl/core/ppo.hpp"
 #include "hilorl/core/run_config.hpp"
 #include "hilorl/core/sweep.hpp"
 #include "hilorl/core/trainer.hpp"
@@ -711,4 +712,84 @@ TEST(Loop, DecisionsAreTakenAmongTheAvailableOptions) {
     for (const Volley& v : ep.volleys) EXPECT_EQ(v.option, v.available[1] ? 1u : 0u);
   }
   fs::remove_all(o.out_dir);
+}
+
+// The ratio of PPO's first minibatch compares the collection-time parameters with themselves
+// under one noise draw: exactly 1, so nothing is clipped before the policy has moved. The ratio
+// against the log-probability stored at collection (another draw of the DLM's Gumbel noise and
+// dropout) is not 1 even then.
+TEST(Loop, PpoRatioIsOneBeforeTheFirstUpdate) {
+  for (const char* ratio : {"common_noise", "collected"}) {
+    json cfg = resolve_run_config("env.waypoints", "", {"seed=3", std::string("ppo.ratio=") + ratio});
+    Hierarchy h(registry(), cfg, 1);
+    const std::vector<Episode> eps = run_volley_episodes(h, 40, 16, VolleyMode::collect, VolleyParams::from(cfg));
+    PpoParams p = PpoParams::from(cfg["ppo"]);
+    p.epochs = 1;
+    p.minibatch = 100000;  // one minibatch: the statistics are those of the first update
+    Rng rng(7);
+    const PpoStats s = ppo_update(h, eps, p, rng);
+    ASSERT_GT(s.samples, 20u);
+    if (std::string(ratio) == "common_noise") {
+      EXPECT_EQ(s.approx_kl, 0.0);
+      EXPECT_EQ(s.clip_fraction, 0.0);
+    } else {
+      EXPECT_GT(std::abs(s.approx_kl), 1e-6) << "the stored log-probabilities were drawn under other noise";
+    }
+  }
+  EXPECT_THROW(PpoParams::from(resolve_run_config("env.waypoints", "", {"ppo.ratio=fresh"})["ppo"]), Error);
+}
+
+// An option's termination: with volley_ends_at_done the planner decides again in the step after
+// the option's skill reports done, so no volley runs on past its option's done.
+TEST(Loop, AVolleyEndsWhenItsOptionIsDone) {
+  TrainOptions o = small(tmpdir("ends_at_done"), {"volley=12", "volley_ends_at_done=true"});
+  Trainer t(registry(), o);
+  t.run();
+  Hierarchy& h = t.hierarchy();
+  uint32_t short_volleys = 0;
+  for (const Episode& ep : run_volley_episodes(h, 300, 20, VolleyMode::evaluate, VolleyParams::from(o.config))) {
+    for (size_t k = 0; k + 1 < ep.volleys.size(); ++k) {
+      const Volley& v = ep.volleys[k];
+      EXPECT_LE(v.steps, 12u);
+      short_volleys += v.steps < 12;
+    }
+  }
+  EXPECT_GT(short_volleys, 0u) << "no option reported done inside a 12-step volley";
+  fs::remove_all(o.out_dir);
+}
+
+// An experiment's file applies to the environment --env names: the Fetch experiments run on ODE
+// with the same task, reward and budgets as on Bullet.
+TEST(Loop, AConfigFilesEnvironmentConfigFollowsTheEnvironmentChosen) {
+  const std::string file = R"({"env": {"id": "env.fetch_bullet", "config": {"task": "pick_lift_place"}}})";
+  json bullet = resolve_run_config("", file, {}), ode = resolve_run_config("env.fetch_ode", file, {});
+  EXPECT_EQ(ode["env"]["id"], "env.fetch_ode");
+  EXPECT_EQ(ode["env"]["config"]["task"], "pick_lift_place");
+  ode["env"]["id"] = bullet["env"]["id"];
+  EXPECT_EQ(ode, bullet);
+  json set = resolve_run_config("", file, {"env.id=env.fetch_ode"});
+  EXPECT_EQ(set["env"]["config"], bullet["env"]["config"]);
+}
+
+// The flat baseline needs no skills: env.pendulum has none.
+TEST(Loop, FlatBaselineRunsOnAnEnvironmentWithoutSkills) {
+  TrainOptions o;
+  o.config = resolve_run_config("env.pendulum", "", {"flat.steps=400", "flat.eval_every=200", "eval.episodes=2"});
+  o.out_dir = tmpdir("flat_pendulum");
+  o.flat = true;
+  EvalReport r = Trainer(registry(), o).run();
+  EXPECT_EQ(r.episodes, 2u);
+  EXPECT_EQ(r.option_share.at("flat"), 1.0);
+  EXPECT_EQ(Trainer::open_run(registry(), o.out_dir, 1)->evaluate(2).ret.mean, r.ret.mean);
+  TrainOptions h = o;
+  h.flat = false;
+  h.out_dir = tmpdir("hier_pendulum");
+  try {
+    Trainer(registry(), h);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("has no skills"), std::string::npos) << e.what();
+  }
+  fs::remove_all(o.out_dir);
+  fs::remove_all(h.out_dir);
 }

@@ -33,8 +33,8 @@ struct PredicateText {
 
 class Hierarchy {
  public:
-  // cfg: the resolved run config (run_config.hpp). `with_planner` = false builds only the env and
-  // the options (skill pre-training and the flat baseline need no planner).
+  // cfg: the resolved run config (run_config.hpp). `with_planner` = false builds only the
+  // environment: the flat baseline needs no predicates, options or planner (nor skills).
   Hierarchy(const Registry& registry, const nlohmann::json& cfg, int workers, bool with_planner = true);
 
   int workers() const { return static_cast<int>(workers_.size()); }

@@ -3,6 +3,8 @@
 // acts for the volley -> volley reward r' = the sum of the environment rewards.
 #pragma once
 
+#include <nlohmann/json.hpp>
+
 #include <functional>
 #include <vector>
 
@@ -49,6 +51,11 @@ struct VolleyParams {
   double alpha = 0.1;  // surrogate bonus
   bool explore = true; // joint mode: options explore
   bool skill_reward = true;  // joint mode: add the option's shaped skill reward to R
+  // The option's termination condition: the volley also ends when the option's skill reports
+  // done (the environment's skill_status), so the planner decides again at once.
+  bool ends_at_done = false;
+  // The run config's "volley" and "volley_ends_at_done" (the rest at their defaults).
+  static VolleyParams from(const nlohmann::json& run_config);
 };
 
 // One episode on worker `w` from `seed`. `noise_seed` seeds the planner's training noise and the
