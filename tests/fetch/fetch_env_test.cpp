@@ -188,6 +188,47 @@ TEST_P(FetchEnvTest, CompositeTasks) {
   EXPECT_EQ(env->obs[29], 0.7);
 }
 
+// Initiation sets (initiation_sets: true): along the scripted controller's episodes some option
+// may always start; at the start only approach; grab once the open gripper is around the cube;
+// while the cube is held, not approach (it opens the fingers) but lift or reach; reach only once
+// the cube is raised (where it trains from).
+TEST_P(FetchEnvTest, InitiationSetsFollowThePhases) {
+  EXPECT_EQ(make()->spec.flags & HLR_ENV_HAS_INITIATION, 0u);  // off by default: the gym has none
+  for (const char* task : {"pick_place", "pick_lift_place"}) {
+    auto env = make(std::string("{\"initiation_sets\": true, \"task\": \"") + task + "\"}");
+    ASSERT_NE(env->spec.flags & HLR_ENV_HAS_INITIATION, 0u);
+    Policy pol(expert(), "policy.fetch_scripted", env->spec);
+    const uint32_t lifted = env->feature("was_lifted");
+    std::map<std::vector<uint32_t>, int> seen;
+    int ok = 0;
+    for (uint64_t seed = 0; seed < 20; ++seed) {
+      ASSERT_EQ(env->reset(seed), HLR_OK);
+      std::vector<uint32_t> a(4);
+      ASSERT_EQ(env->api->skill_available(env->self, a.data()), HLR_OK) << env->error();
+      EXPECT_EQ(a, (std::vector<uint32_t>{1, 0, 0, 0})) << task << " seed " << seed;
+      hlr_step_result r{};
+      double act[4];
+      for (uint32_t s = 0; s < env->spec.max_episode_steps && !r.terminated && !r.truncated; ++s) {
+        pol.act(env->obs.data(), act);
+        ASSERT_EQ(env->step(act, &r), HLR_OK);
+        ASSERT_EQ(env->api->skill_available(env->self, a.data()), HLR_OK);
+        EXPECT_GT(a[0] + a[1] + a[2] + a[3], 0u) << "no option may start, seed " << seed << " step " << s;
+        EXPECT_FALSE(a[0] && (a[2] || a[3])) << "approach and a holding option at once";
+        if (env->obs[lifted] < 0.5) {
+          EXPECT_EQ(a[3], 0u) << "reach before the cube was raised";
+        }
+        seen[a]++;
+      }
+      ok += env->metric("success") > 0.5;
+    }
+    EXPECT_GE(ok, 18) << task;
+    auto times = [&](uint32_t a0, uint32_t a1, uint32_t a2, uint32_t a3) { return seen[{a0, a1, a2, a3}]; };
+    EXPECT_GT(times(1, 1, 0, 0), 0) << task << ": grab never became available";
+    EXPECT_GT(times(0, 0, 1, 0) + times(0, 0, 1, 1), 0) << task << ": lift never available while holding";
+    EXPECT_GT(times(0, 0, 0, 1) + times(0, 0, 1, 1), 0) << task << ": reach never available while holding";
+  }
+}
+
 // The progress reward is the sparse reward plus scale * (Phi(s') - Phi(s)): the same actions give
 // the same states, the bonuses telescope to scale * (4 - Phi(start)) on a successful episode
 // (Phi(start) = 0: the cube starts more than 15 cm from the grip point), and the stages show up as

@@ -24,7 +24,9 @@ const char* const kFetchDefaultsJson = R"({
   "timestep": 0.002,
   "reward": "sparse",
   "progress_scale": 5.0,
-  "terminate_on_success": true
+  "terminate_on_success": true,
+  "initiation_sets": false,
+  "reach_from_table": false
 })";
 
 namespace {
@@ -71,6 +73,8 @@ TaskConfig parse_config(const sdk::Config& c) {
       "reward", {{"sparse", RewardKind::Sparse}, {"dense", RewardKind::Dense}, {"progress", RewardKind::Progress}});
   t.progress_scale = positive(c, "progress_scale", 0.0, 1000.0);
   t.terminate_on_success = c.get<bool>("terminate_on_success");
+  t.initiation_sets = c.get<bool>("initiation_sets");
+  t.reach_from_table = c.get<bool>("reach_from_table");
   t.fingerprint = std::hash<std::string>{}(c.json_value().dump());
   return t;
 }
@@ -90,7 +94,7 @@ sdk::EnvSpec FetchEnv::spec() const {
   s.action = sdk::Box(std::vector<double>(4, -1.0), std::vector<double>(4, 1.0),
                       std::vector<std::string>(kActionNames, kActionNames + 4));
   s.max_episode_steps = task_.config().max_episode_steps;
-  s.flags = HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER;
+  s.flags = HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | (task_.config().initiation_sets ? HLR_ENV_HAS_INITIATION : 0u);
   s.metric_names.assign(kMetricNames, kMetricNames + kMetricCount);
   for (uint32_t i = 0; i < kSkillCount; ++i) s.skills.push_back({kSkillNames[i], kSkillDescriptions[i]});
   s.default_predicates_json = task_.default_predicates_json();

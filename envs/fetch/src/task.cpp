@@ -216,7 +216,10 @@ void FetchTask::start(uint32_t mode, uint64_t seed) {
       const double close[4] = {0, 0, 0, -1};
       for (int i = 0; i < 5; ++i) physics_step(close), track_after_step();
     }
-    if (mode == 1 + kReach) {
+    // Reach starts raised (after lift), and for pick_place also from the table half of the time:
+    // a grasped cube is where the planner hands over to it there, lifting on the way.
+    const bool from_table = cfg_.reach_from_table && cfg_.kind == TaskKind::PickPlace && rng.uniform(0.0, 1.0) < 0.5;
+    if (mode == 1 + kReach && !from_table) {
       const double z_target = cfg_.lift_height + kLiftMargin + rng.uniform(0.01, 0.08);
       for (int i = 0; i < 15; ++i) {
         double a[4] = {0, 0, clampd(10 * (z_target - phys_->body(kCube).pos.z), -1, 1), -1};
@@ -405,6 +408,35 @@ bool FetchTask::skill_precondition(uint32_t skill) const {
     case kReach:
       return grasped() && cube.pos.z >= cfg_.lift_height + kLiftMargin &&
              object_goal_distance() > cfg_.distance_threshold;
+    default:
+      return false;
+  }
+}
+
+bool FetchTask::holding() const {
+  if (error_) return false;
+  const BodyState cube = phys_->body(kCube);
+  const Vec3 g = grip();
+  const bool closed_in = finger(0) < half_ + kOpenMargin && finger(1) < half_ + kOpenMargin;
+  const bool on_something = finger(0) + finger(1) > half_;  // not closed on nothing
+  return closed_in && on_something && std::abs(cube.pos.x - g.x) < half_ && std::abs(cube.pos.y - g.y) < half_ &&
+         std::abs(cube.pos.z - g.z) < half_;
+}
+
+bool FetchTask::skill_available(uint32_t skill) const {
+  const BodyState cube = phys_->body(kCube);
+  const Vec3 g = grip();
+  const bool held = holding();
+  switch (skill) {
+    case kApproach:  // re-approaching opens the fingers: not while holding
+      return !held;
+    case kGrab:  // the open gripper around the cube (approach's done test, with some slack)
+      return !held && finger(0) >= half_ + kOpenMargin && finger(1) >= half_ + kOpenMargin &&
+             std::abs(cube.pos.x - g.x) < 0.02 && std::abs(cube.pos.y - g.y) < 0.02 && std::abs(cube.pos.z - g.z) < 0.015;
+    case kLift:
+      return held && cube.pos.z < cfg_.lift_height + kLiftMargin;
+    case kReach:  // the composite tasks carry only a cube that has been lifted
+      return held && (cfg_.kind == TaskKind::PickPlace || was_lifted_);
     default:
       return false;
   }

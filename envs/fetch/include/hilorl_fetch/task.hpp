@@ -38,6 +38,9 @@ struct TaskConfig {
   RewardKind reward = RewardKind::Sparse;
   double progress_scale = 5.0;
   bool terminate_on_success = true;
+  // The options' initiation sets (skill_available): where each skill may start (README).
+  bool initiation_sets = false;
+  bool reach_from_table = false;
   uint64_t fingerprint = 0;         // hash of the resolved config (save blobs carry it)
 };
 
@@ -93,6 +96,12 @@ class FetchTask {
   // Whether the start state of `skill` holds now (tests and the skill samplers use it).
   bool skill_precondition(uint32_t skill) const;
   bool skill_done(uint32_t skill) const;
+  // The initiation set of `skill` (the options framework's I): whether the option may start now.
+  // Looser than skill_precondition (a start state to train from), and covering every state.
+  bool skill_available(uint32_t skill) const;
+  // The fingers closed on the cube between them: a geometric test that, unlike grasped()'s
+  // contacts, does not flicker while the cube is squeezed.
+  bool holding() const;
 
   // The state as (start mode, seed, actions since): restore replays it, which is bit-exact on
   // every engine because a reset rebuilds the world from scratch.
