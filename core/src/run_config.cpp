@@ -81,15 +81,16 @@ json env_preset(const std::string& env_id) {
     })");
   if (env_id == "env.fetch_bullet" || env_id == "env.fetch_ode")
     return json::parse(R"({
-      "env": {"id": ")" + env_id + R"(", "config": {"reward": "progress"}},
-      "volley": 5,
+      "env": {"id": ")" + env_id + R"(", "config": {"reward": "sparse", "chained_skill_starts": true}},
+      "volley": 15,
+      "volley_ends_at_done": true,
       "planner": {"config": {"depth": 3, "temperature_decay": 0.985, "temperature_min": 0.01, "restart_at_min": false}},
       "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "gamma": 0.95, "buffer_size": 200000}},
-      "pretrain": {"steps": 40000, "episode_steps": 50, "eval_every": 2000, "success": 0.95},
+      "pretrain": {"steps": 40000, "episode_steps": 50, "eval_every": 2000, "eval_episodes": 50, "success": 0.98, "keep_best": true},
       "planner_training": {"epochs": 200, "episodes": 32},
       "joint": {"epochs": 20, "episodes": 16},
       "ppo": {"critic_lr": 0.01, "value_clip": 1000, "success_threshold": 0.2},
-      "eval": {"episodes": 300},
+      "eval": {"episodes": 500},
       "automaton": {"traces": 1000}
     })");
   return json::object();

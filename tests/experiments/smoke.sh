@@ -40,6 +40,8 @@ for task in pick_place pick_place_corner pick_lift_place; do
   train "fetch_${task}_ode" --config "$exp/fetch_$task.json" --env env.fetch_ode
   train "fetch_${task}_expert" --config "$exp/fetch_${task}_expert.json"
 done
+# The shaped planner reward (a documented deviation from the paper's sparse one)
+train fetch_pick_place_progress --config "$exp/fetch_pick_place_progress.json"
 # Table 5: the smaller cube, options fine-tuned under the frozen planner
 train fetch_small_cube --from "$work/fetch_pick_place" --config "$exp/fetch_small_cube.json"
 test -s "$work/fetch_small_cube/eval_before.json"

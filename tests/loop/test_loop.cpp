@@ -234,7 +234,9 @@ TEST(Loop, ModelSelectionWithBoundsKeepsTheBestValidationWithinThem) {
   // all of them, the smallest shortfall wins. Selection does not change what a stage trains, so
   // an unbounded run's validations say what a bounded run keeps; a run cut at that epoch, whose
   // joint stage then trains the same, proves it.
-  const std::vector<std::string> sel = {"planner_training.epochs=8", "planner_training.select.episodes=10",
+  // A seed whose validations differ in steps (most at this budget end every episode at 60).
+  const std::string seed = "seed=5";
+  const std::vector<std::string> sel = {seed, "planner_training.epochs=8", "planner_training.select.episodes=10",
                                         "planner_training.select.every=2"};
   std::string a = tmpdir("bounds");
   Trainer(registry(), small(a, sel)).run();
@@ -270,7 +272,7 @@ TEST(Loop, ModelSelectionWithBoundsKeepsTheBestValidationWithinThem) {
     }
     std::vector<std::string> bounded = sel;
     bounded.push_back("planner_training.select." + side + ".steps=" + std::to_string(bound));
-    const std::vector<std::string> cut = {"planner_training.epochs=" + std::to_string(epoch)};  // and no selection
+    const std::vector<std::string> cut = {seed, "planner_training.epochs=" + std::to_string(epoch)};  // and no selection
     std::string b = tmpdir("bounds-b"), c = tmpdir("bounds-c");
     Trainer(registry(), small(b, bounded)).run();
     Trainer(registry(), small(c, cut)).run();

@@ -26,7 +26,7 @@ const char* const kFetchDefaultsJson = R"({
   "progress_scale": 5.0,
   "terminate_on_success": true,
   "initiation_sets": false,
-  "reach_from_table": false
+  "chained_skill_starts": false
 })";
 
 namespace {
@@ -74,7 +74,7 @@ TaskConfig parse_config(const sdk::Config& c) {
   t.progress_scale = positive(c, "progress_scale", 0.0, 1000.0);
   t.terminate_on_success = c.get<bool>("terminate_on_success");
   t.initiation_sets = c.get<bool>("initiation_sets");
-  t.reach_from_table = c.get<bool>("reach_from_table");
+  t.chained_skill_starts = c.get<bool>("chained_skill_starts");
   t.fingerprint = std::hash<std::string>{}(c.json_value().dump());
   return t;
 }

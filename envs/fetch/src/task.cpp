@@ -208,17 +208,20 @@ void FetchTask::start(uint32_t mode, uint64_t seed) {
   } else {
     // Open gripper around the cube, a little off centre.
     // The grab start is as far off centre as approach hands over; the grasped starts of lift
-    // and reach close on a nearly centred cube, as a finished grab leaves it.
-    const double off = mode == 1 + kGrab ? 0.01 : 0.004;
-    Vec3 g{cube.x + rng.uniform(-off, off), cube.y + rng.uniform(-off, off), cube.z + rng.uniform(0.0, 0.6 * off)};
+    // and reach close on a nearly centred cube, as a finished grab leaves it. Chained starts
+    // cover all that approach's done test admits (1.5 cm off in x and y, 8 mm in z).
+    const bool chained = cfg_.chained_skill_starts;
+    const double off = mode == 1 + kGrab ? (chained ? 0.015 : 0.01) : 0.004;
+    const double z_lo = mode == 1 + kGrab && chained ? -0.008 : 0.0, z_hi = mode == 1 + kGrab && chained ? 0.008 : 0.6 * off;
+    Vec3 g{cube.x + rng.uniform(-off, off), cube.y + rng.uniform(-off, off), cube.z + rng.uniform(z_lo, z_hi)};
     build(g, scene::kFingerTravel, cube);
     if (mode >= 1 + kLift) {
       const double close[4] = {0, 0, 0, -1};
       for (int i = 0; i < 5; ++i) physics_step(close), track_after_step();
     }
-    // Reach starts raised (after lift), and for pick_place also from the table half of the time:
-    // a grasped cube is where the planner hands over to it there, lifting on the way.
-    const bool from_table = cfg_.reach_from_table && cfg_.kind == TaskKind::PickPlace && rng.uniform(0.0, 1.0) < 0.5;
+    // Reach starts raised (after lift); chained, for pick_place also from the table half of the
+    // time: a grasped cube is where the planner hands over to it there, lifting on the way.
+    const bool from_table = chained && cfg_.kind == TaskKind::PickPlace && rng.uniform(0.0, 1.0) < 0.5;
     if (mode == 1 + kReach && !from_table) {
       const double z_target = cfg_.lift_height + kLiftMargin + rng.uniform(0.01, 0.08);
       for (int i = 0; i < 15; ++i) {

@@ -40,7 +40,8 @@ struct TaskConfig {
   bool terminate_on_success = true;
   // The options' initiation sets (skill_available): where each skill may start (README).
   bool initiation_sets = false;
-  bool reach_from_table = false;
+  // Each skill's start states cover the hand-over of the skill before it (README).
+  bool chained_skill_starts = false;
   uint64_t fingerprint = 0;         // hash of the resolved config (save blobs carry it)
 };
 

@@ -1,0 +1,97 @@
+// Every experiment in docs/experiments resolves, the way docs/results.md runs it, to the
+// environment, reward and budgets its rows report: a preset or a file that drifts from the
+// table (or a command that drops part of its config) fails here.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "hilorl/core/run_config.hpp"
+
+using namespace hilorl;
+using nlohmann::json;
+
+namespace {
+
+std::string experiment(const std::string& name) {
+  std::ifstream f(std::string(HILORL_EXPERIMENTS_DIR) + "/" + name + ".json");
+  EXPECT_TRUE(f) << name;
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+struct Row {
+  const char* file;
+  const char* env;     // --env, or "" for the file's own
+  const char* env_id;  // what the run trains on
+  const char* task;    // env.config.task ("" = not a Fetch row)
+  const char* reward;  // env.config.reward ("" = the environment's own default)
+  uint32_t planner_epochs, planner_episodes, joint_epochs, eval_episodes;
+};
+
+// The rows of docs/results.md (Tables 1-5 and the overtake automaton).
+const Row kRows[] = {
+    {"highway", "", "env.highway", "", "", 60, 32, 20, 500},
+    {"highway_mlp", "", "env.highway", "", "", 60, 32, 20, 500},
+    {"highway_rules", "", "env.highway", "", "", 0, 32, 20, 500},
+    {"highway_overtake", "", "env.highway", "", "", 200, 32, 20, 500},
+    {"fetch_pick_place", "", "env.fetch_bullet", "pick_place", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_place", "env.fetch_ode", "env.fetch_ode", "pick_place", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_place_corner", "", "env.fetch_bullet", "pick_place_corner", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_place_corner", "env.fetch_ode", "env.fetch_ode", "pick_place_corner", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_lift_place", "", "env.fetch_bullet", "pick_lift_place", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_lift_place", "env.fetch_ode", "env.fetch_ode", "pick_lift_place", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_place_progress", "", "env.fetch_bullet", "pick_place", "progress", 200, 32, 20, 500},
+    {"fetch_pick_place_progress", "env.fetch_ode", "env.fetch_ode", "pick_place", "progress", 200, 32, 20, 500},
+    {"fetch_pick_place_expert", "", "env.fetch_bullet", "pick_place", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_place_corner_expert", "", "env.fetch_bullet", "pick_place_corner", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_lift_place_expert", "", "env.fetch_bullet", "pick_lift_place", "sparse", 200, 32, 20, 500},
+};
+
+}  // namespace
+
+TEST(Experiments, EachResolvesToTheConfigItsRowReports) {
+  for (const Row& r : kRows) {
+    const std::string where = std::string(r.file) + (*r.env ? std::string(" --env ") + r.env : "");
+    const json c = resolve_run_config(r.env, experiment(r.file), {});
+    EXPECT_EQ(c["env"]["id"], r.env_id) << where;
+    if (*r.task) {
+      EXPECT_EQ(c["env"]["config"]["task"], r.task) << where;
+    }
+    if (*r.reward) {
+      EXPECT_EQ(c["env"]["config"]["reward"], r.reward) << where;
+    }
+    EXPECT_EQ(c["planner_training"]["epochs"], r.planner_epochs) << where;
+    EXPECT_EQ(c["planner_training"]["episodes"], r.planner_episodes) << where;
+    EXPECT_EQ(c["joint"]["epochs"], r.joint_epochs) << where;
+    EXPECT_EQ(c["eval"]["episodes"], r.eval_episodes) << where;
+    if (std::string(r.file).find("_expert") != std::string::npos) {
+      ASSERT_EQ(c["predicates"].size(), 2u) << where;
+      EXPECT_EQ(c["predicates"][1]["id"], "predicates.fetch_expert") << where;
+    }
+  }
+}
+
+// One Fetch experiment on the two engines is the same run but for the engine.
+TEST(Experiments, FetchRowsOnOdeDifferFromBulletOnlyInTheEngine) {
+  for (const char* f : {"fetch_pick_place", "fetch_pick_place_corner", "fetch_pick_lift_place", "fetch_pick_place_progress"}) {
+    json bullet = resolve_run_config("", experiment(f), {}), ode = resolve_run_config("env.fetch_ode", experiment(f), {});
+    ode["env"]["id"] = bullet["env"]["id"];
+    EXPECT_EQ(ode, bullet) << f;
+  }
+}
+
+// Table 5 fine-tunes a pick_place run: the run's config with the smaller cube, the planner frozen.
+TEST(Experiments, TheSmallCubeFineTunesTheRunsConfig) {
+  const json base = resolve_run_config("", experiment("fetch_pick_place"), {"seed=2"});
+  const json c = resolve_run_config_over(base, experiment("fetch_small_cube"), {});
+  EXPECT_EQ(c["env"]["config"]["cube_size"], 0.03);
+  EXPECT_EQ(c["joint"]["train_planner"], false);
+  EXPECT_EQ(c["joint"]["epochs"], 20);
+  json rest = c, from = base;
+  rest["env"]["config"].erase("cube_size"), from["env"]["config"].erase("cube_size");
+  rest["joint"].erase("train_planner"), from["joint"].erase("train_planner");
+  EXPECT_EQ(rest, from) << "only the cube and the frozen planner change";
+}
