@@ -20,6 +20,8 @@ add_library(hilorl_core STATIC
   src/sweep.cpp
   src/hopcroft.cpp
   src/automaton.cpp
+  src/automaton_file.cpp
+  src/decision_list.cpp
   src/report.cpp)
 add_library(hilorl::core ALIAS hilorl_core)
 target_include_directories(hilorl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

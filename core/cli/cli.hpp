@@ -44,6 +44,7 @@ EvalReport run_training(Context& ctx, TrainOptions o);
 void interruptible(const std::function<void()>& work);
 void print_eval(const EvalReport& r, const std::string& title);
 
+void print_replay(const ReplayResult& r);
 void print_automaton(const AutomatonSummary& a);
 void add_automaton(CLI::App& app, Context& ctx);
 

@@ -5,22 +5,40 @@
 
 namespace hilorl::cli {
 
+void print_replay(const ReplayResult& r) {
+  std::printf("replay on %u held-out episodes: agreement %.4f (%llu of %llu decisions as the planner, %llu undecided)\n",
+              r.episodes, r.agreement, static_cast<unsigned long long>(r.agreed), static_cast<unsigned long long>(r.decisions),
+              static_cast<unsigned long long>(r.undecided));
+  std::printf("  %-16s %-28s %s\n", "", "automaton [95 % CI]", "planner [95 % CI]");
+  const auto row = [](const std::string& name, const MetricStat& a, const MetricStat& p) {
+    const bool inside = p.contains(a.mean);
+    std::printf("  %-16s %.4f [%.4f, %.4f]   %.4f [%.4f, %.4f]%s\n", name.c_str(), a.mean, a.low, a.high, p.mean, p.low,
+                p.high, inside ? "" : "  (outside the planner's interval)");
+  };
+  row("return", r.controller.ret, r.planner.ret);
+  row("length", r.controller.length, r.planner.length);
+  for (const auto& [k, v] : r.controller.metrics) row(k, v, r.planner.metrics.at(k));
+}
+
 void print_automaton(const AutomatonSummary& a) {
-  std::printf("automaton: %u states (unminimised %u) from %u traces, %u accepted; replay: agreement %.3f, success %.3f\n",
-              a.states, a.unminimised_states, a.traces, a.successes, a.agreement, a.replay_success);
+  std::printf("automaton: %u state%s (unminimised %u) from %u traces, %u accepted; %u decision rules\n", a.states,
+              a.states == 1 ? "" : "s", a.unminimised_states, a.traces, a.successes, a.rules);
+  print_replay(a.replay);
   for (const auto& f : a.files) std::printf("  %s\n", f.c_str());
 }
 
 void add_automaton(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand("automaton", "Synthesise the automaton of a trained run (Algorithm 3), minimise it "
-                                              "(Hopcroft), export JSON / DOT / SVG and replay it as a controller");
+                                              "(Hopcroft), give each state a decision list, export JSON / DOT / SVG and replay it as the "
+                                              "controller on held-out episodes against the planner");
   auto run_dir = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto traces = std::make_shared<uint32_t>(0);
   auto replay_eps = std::make_shared<uint32_t>(0);
   cmd->add_option("--run", *run_dir, "Run directory")->required();
   cmd->add_option("--traces", *traces, "Traces to record (default: the run config's automaton.traces)");
-  cmd->add_option("--replay", *replay_eps, "Episodes of automaton replay (default: automaton.replay_episodes)");
+  cmd->add_option("--replay", *replay_eps,
+                  "Held-out episodes of automaton replay against the planner (default: automaton.replay_episodes)");
   cmd->add_option("--out", *out, "Output folder (default RUN/automaton)");
   cmd->callback([&ctx, run_dir, out, traces, replay_eps] {
     auto t = Trainer::open_run(ctx.registry(), *run_dir, 1);

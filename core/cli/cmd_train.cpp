@@ -171,15 +171,30 @@ void add_train(CLI::App& app, Context& ctx) {
   auto ev_json = std::make_shared<bool>(false);
   auto ev_workers = std::make_shared<int>(0);
   auto ev_option = std::make_shared<std::string>();
+  auto ev_automaton = std::make_shared<std::string>();
   ev->add_option("--run", *run_dir, "Run directory")->required();
   ev->add_option("--option", *ev_option,
                  "Evaluate this option policy acting alone on the environment's episodes instead of the hierarchy "
                  "(the episodes pretrain.restarts scores its runs on)");
+  ev->add_option("--automaton", *ev_automaton,
+                 "Drive the options with this automaton file (RUN/automaton/automaton.json or an edited copy) instead of "
+                 "the planner, on the automaton replay's held-out episodes (default: automaton.replay_episodes of "
+                 "them), and compare with the planner on the same episodes")
+      ->excludes("--option");
   ev->add_option("--episodes", *episodes, "Episodes")->capture_default_str();
   ev->add_option("--workers", *ev_workers, "Rollout worker threads");
   ev->add_flag("--json", *ev_json, "Print JSON (episodes, mean_return, mean_length, metrics with 95 % intervals, option_share, terminated_in)");
-  ev->callback([&ctx, run_dir, episodes, ev_json, ev_workers, ev_option] {
+  ev->callback([&ctx, ev, run_dir, episodes, ev_json, ev_workers, ev_option, ev_automaton] {
     auto t = Trainer::open_run(ctx.registry(), *run_dir, *ev_workers);
+    if (!ev_automaton->empty()) {
+      const auto& cfg = t->config();
+      const uint32_t n = ev->count("--episodes") ? *episodes : cfg["automaton"]["replay_episodes"].get<uint32_t>();
+      const Automaton a = load_automaton_file(t->hierarchy(), *ev_automaton);
+      const ReplayResult r = replay(t->hierarchy(), a, n, cfg["volley"], replay_seed(cfg));
+      if (*ev_json) std::printf("%s\n", r.to_json().dump(2).c_str());
+      else print_replay(r);
+      return;
+    }
     EvalReport r;
     if (ev_option->empty()) {
       r = t->evaluate(*episodes);

@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "hilorl/core/checkpoint.hpp"
+#include "hilorl/core/error.hpp"
 #include "hilorl/core/rng.hpp"
 #include "hilorl/core/volley.hpp"
 
@@ -164,32 +165,60 @@ Automaton quotient(const Automaton& a, const Minimised& m) {
   return q;
 }
 
-// The condition in the predicates' words, e.g. "l0 - l1 in [0.1, inf) AND NOT merge_left may start".
-std::string condition_text(const Hierarchy& h, const Condition& c) {
-  std::vector<std::string> literals;
-  for (size_t i = 0; i < c.predicates.size(); ++i)
-    literals.push_back((c.values[i] ? "" : "NOT ") + h.predicate_texts()[c.predicates[i]].text);
-  for (uint32_t o : c.unavailable) literals.push_back("NOT " + h.option_names()[o] + " may start");
-  if (literals.empty()) return "TRUE";
-  std::string s = literals[0];
-  for (size_t i = 1; i < literals.size(); ++i) s += " AND " + literals[i];
-  return s;
-}
-
-std::string dot_escape(const std::string& s) {
-  std::string o;
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') o += '\\';
-    o += ch;
+// Follow every trace as the controller follows the automaton (taking the planner's choices) and
+// learn each state's decision list from the decisions taken while in it. A state no decision
+// reached takes its most frequent edge, or the traces' most frequent option.
+uint64_t learn_lists(Automaton& a, const std::vector<std::vector<DecisionSample>>& traces, uint32_t predicates,
+                     const DecisionListParams& lp, uint64_t* agreed) {
+  *agreed = 0;
+  uint64_t undecided = 0;
+  if (a.states.empty()) {  // no trace accepted: minimisation leaves nothing to follow
+    for (const auto& trace : traces) undecided += trace.size();
+    return undecided;
   }
-  return o;
+  std::vector<std::vector<const DecisionSample*>> at(a.states.size());
+  std::vector<uint64_t> chosen(a.options.size(), 0);
+  AutomatonController c(a);
+  for (const auto& trace : traces) {
+    c.start();
+    for (const DecisionSample& d : trace) {
+      at[c.advance(d.preds.data(), d.available.data())].push_back(&d);
+      c.take(d.choice);
+      ++chosen[d.choice];
+    }
+  }
+  const int32_t most = static_cast<int32_t>(std::max_element(chosen.begin(), chosen.end()) - chosen.begin());
+  for (uint32_t q = 0; q < a.states.size(); ++q) {
+    DecisionList& list = a.states[q].decisions;
+    list = learn_decision_list(at[q], predicates, static_cast<uint32_t>(a.options.size()), lp);
+    if (list.default_option < 0) list.default_option = a.best_option(q) >= 0 ? a.best_option(q) : most;
+    undecided += count_decisions(list, at[q]);
+    for (const Rule& r : list.rules) *agreed += r.agreed;
+    *agreed += list.default_agreed;
+  }
+  return undecided;
 }
 
 }  // namespace
 
-SynthesisResult synthesise(Hierarchy& h, uint32_t traces, uint32_t volley, uint64_t seed) {
+uint32_t AutomatonController::decide(const double* preds, const uint32_t* available, int32_t* rule) {
+  const DecisionList& list = a_->states[advance(preds, available)].decisions;
+  const int32_t r = list.decide(preds, available);
+  if (rule) *rule = r;
+  uint32_t o = 0;
+  if (r != DecisionList::kNoRule) {
+    o = list.option_of(r);
+  } else {
+    while (o + 1 < a_->options.size() && !available[o]) ++o;
+  }
+  take(o);
+  return o;
+}
+
+SynthesisResult synthesise(Hierarchy& h, const SynthesisParams& p) {
   SynthesisResult r;
   Worker& w = h.master();
+  DecisionListParams lp = p.lists;
   for (uint32_t o = 0; o < h.option_count(); ++o) {
     PlannerExplanation e = w.planner->explain(o);
     FocusedSet f;
@@ -198,12 +227,20 @@ SynthesisResult synthesise(Hierarchy& h, uint32_t traces, uint32_t volley, uint6
     f.predicates.erase(std::unique(f.predicates.begin(), f.predicates.end()), f.predicates.end());
     f.formula = e.formula;
     f.readable = h.readable(e.formula);
+    lp.preferred.insert(lp.preferred.end(), f.predicates.begin(), f.predicates.end());
     r.focused.push_back(f);
   }
   Builder b(h.option_count());
   int64_t prev_state = -1, prev_option = -1;
+  std::vector<std::vector<DecisionSample>> traces(p.traces);
+  std::vector<DecisionSample>* trace = nullptr;
   VolleyHooks hooks;
   hooks.decide = [&](const double* preds, const uint32_t* available, uint32_t choice) {
+    DecisionSample d;
+    for (uint32_t i = 0; i < h.predicate_count(); ++i) d.preds.push_back(preds[i] > 0.5);
+    for (uint32_t o = 0; o < h.option_count(); ++o) d.available.push_back(available[o] != 0);
+    d.choice = choice;
+    trace->push_back(std::move(d));
     if (choice != prev_option) {
       uint32_t s = b.state_for(condition_of(r.focused[choice], preds, available, h.option_count()));
       if (prev_state < 0) b.set_initial(s);
@@ -214,130 +251,95 @@ SynthesisResult synthesise(Hierarchy& h, uint32_t traces, uint32_t volley, uint6
     return choice;
   };
   VolleyParams vp;
-  vp.volley = volley;
+  vp.volley = p.volley;
   const int sm = h.success_metric();
-  for (uint32_t i = 0; i < traces; ++i) {
+  for (uint32_t i = 0; i < p.traces; ++i) {
     prev_state = prev_option = -1;
-    Episode ep = run_volley_episode(h, w, seed + i, VolleyMode::evaluate, vp, &hooks);
+    trace = &traces[i];
+    Episode ep = run_volley_episode(h, w, p.seed + i, VolleyMode::evaluate, vp, &hooks);
     bool success = sm >= 0 && ep.metrics[sm] > 0.5;
     if (success && prev_state >= 0) {
       b.edge(static_cast<uint32_t>(prev_state), static_cast<uint32_t>(prev_option), b.accept());
       ++r.successes;
     }
+    r.decisions += traces[i].size();
   }
-  r.traces = traces;
+  r.traces = p.traces;
   r.unminimised = b.build(h.option_names());
   r.minimised = quotient(r.unminimised, hopcroft_minimise(r.unminimised.dfa()));
+  uint64_t agreed = 0;
+  learn_lists(r.unminimised, traces, h.predicate_count(), lp, &agreed);
+  r.undecided = learn_lists(r.minimised, traces, h.predicate_count(), lp, &agreed);
+  r.fit = r.decisions ? static_cast<double>(agreed) / r.decisions : 0.0;
   return r;
 }
 
-ReplayResult replay(Hierarchy& h, const SynthesisResult& s, uint32_t episodes, uint32_t volley, uint64_t seed) {
-  const Automaton& a = s.minimised;
+SynthesisResult synthesise(Hierarchy& h, uint32_t traces, uint32_t volley, uint64_t seed) {
+  SynthesisParams p;
+  p.traces = traces;
+  p.volley = volley;
+  p.seed = seed;
+  return synthesise(h, p);
+}
+
+ReplayResult replay(Hierarchy& h, const Automaton& a, uint32_t episodes, uint32_t volley, uint64_t seed) {
+  if (a.options != h.option_names()) throw Error("replay: the automaton's options are not the run's");
   ReplayResult r;
   r.episodes = episodes;
-  if (a.states.empty()) return r;
-  Worker& w = h.master();
-  // Does state q's condition hold for these predicates and these available options?
-  auto holds = [&](uint32_t q, const double* preds, const uint32_t* available) {
-    for (const auto& [c, n] : a.states[q].conditions) {
-      bool ok = true;
-      for (size_t i = 0; i < c.predicates.size() && ok; ++i) ok = (preds[c.predicates[i]] > 0.5) == (c.values[i] != 0);
-      for (size_t i = 0; i < c.unavailable.size() && ok; ++i) ok = !available[c.unavailable[i]];
-      if (ok) return true;
-    }
-    return false;
-  };
-  int64_t state = -1, option = -1;
-  uint64_t decisions = 0, agree = 0;
-  VolleyHooks hooks;
-  hooks.decide = [&](const double* preds, const uint32_t* available, uint32_t planner_choice) {
-    if (state < 0) {
-      state = a.initial;
-    } else if (option >= 0) {
-      int32_t t = a.transitions[state][option].first;
-      // The accept state's own condition is empty (never holds) unless decision states merged into it.
-      if (t >= 0 && holds(static_cast<uint32_t>(t), preds, available)) state = t;
-    }
-    int32_t o = a.best_option(static_cast<uint32_t>(state), available);
-    if (o < 0) o = option >= 0 && available[option] ? static_cast<int32_t>(option) : static_cast<int32_t>(planner_choice);
-    option = o;
-    ++decisions;
-    agree += static_cast<uint32_t>(o) == planner_choice;
-    return static_cast<uint32_t>(o);
-  };
   VolleyParams vp;
   vp.volley = volley;
-  std::vector<double> msum(h.metric_names().size(), 0.0);
+  r.planner = episodes_report(h, run_volley_episodes(h, seed, episodes, VolleyMode::evaluate, vp));
+  if (a.states.empty()) return r;
+  for (const auto& s : a.states) r.by_rule.emplace_back(s.decisions.rules.size() + 1, std::pair<uint64_t, uint64_t>{0, 0});
+  AutomatonController c(a);
+  VolleyHooks hooks;
+  hooks.decide = [&](const double* preds, const uint32_t* available, uint32_t planner_choice) {
+    int32_t rule = DecisionList::kNoRule;
+    const uint32_t o = c.decide(preds, available, &rule);
+    const bool same = o == planner_choice;
+    ++r.decisions;
+    r.agreed += same;
+    if (rule == DecisionList::kNoRule) {
+      ++r.undecided;
+    } else {
+      auto& n = r.by_rule[c.state()][rule];
+      ++n.first;
+      n.second += same;
+    }
+    return o;
+  };
+  std::vector<Episode> eps;
   for (uint32_t i = 0; i < episodes; ++i) {
-    state = option = -1;
-    Episode ep = run_volley_episode(h, w, seed + i, VolleyMode::evaluate, vp, &hooks);
-    for (size_t m = 0; m < msum.size(); ++m) msum[m] += ep.metrics[m];
+    c.start();
+    eps.push_back(run_volley_episode(h, h.master(), seed + i, VolleyMode::evaluate, vp, &hooks));
   }
-  for (size_t m = 0; m < msum.size(); ++m) r.metrics[h.metric_names()[m]] = episodes ? msum[m] / episodes : 0.0;
-  if (h.success_metric() >= 0) r.success = r.metrics[h.metric_names()[h.success_metric()]];
-  r.agreement = decisions ? static_cast<double>(agree) / decisions : 0.0;
+  r.controller = episodes_report(h, eps);
+  if (h.success_metric() >= 0) r.success = r.controller.metrics.at(h.metric_names()[h.success_metric()]).mean;
+  r.agreement = r.decisions ? static_cast<double>(r.agreed) / r.decisions : 0.0;
   return r;
 }
 
 nlohmann::json ReplayResult::to_json() const {
-  return {{"episodes", episodes}, {"agreement", agreement}, {"success", success}, {"metrics", metrics}};
-}
-
-nlohmann::json automaton_json(const Hierarchy& h, const Automaton& a, const SynthesisResult& s) {
-  nlohmann::json states = nlohmann::json::array(), trans = nlohmann::json::array(), acc = nlohmann::json::array();
-  for (uint32_t q = 0; q < a.states.size(); ++q) {
-    nlohmann::json conds = nlohmann::json::array();
-    for (const auto& [c, n] : a.states[q].conditions) {
-      nlohmann::json lits = nlohmann::json::array();
-      for (size_t i = 0; i < c.predicates.size(); ++i) {
-        uint32_t p = c.predicates[i];
-        lits.push_back({{"predicate", p}, {"id", h.predicate_texts()[p].id}, {"text", h.predicate_texts()[p].text},
-                        {"value", c.values[i] != 0}});
-      }
-      for (uint32_t o : c.unavailable) lits.push_back({{"option", h.option_names()[o]}, {"available", false}});
-      conds.push_back({{"literals", lits}, {"text", condition_text(h, c)}, {"visits", n}});
-    }
-    states.push_back({{"id", q}, {"initial", q == a.initial}, {"accepting", a.states[q].accepting},
-                      {"visits", a.states[q].visits}, {"conditions", conds}});
-    if (a.states[q].accepting) acc.push_back(q);
-    for (uint32_t o = 0; o < a.options.size(); ++o)
-      if (a.transitions[q][o].first >= 0)
-        trans.push_back({{"from", q}, {"option", a.options[o]}, {"to", a.transitions[q][o].first},
-                         {"count", a.transitions[q][o].second}});
+  // Is the automaton's mean inside the planner's interval, per quantity?
+  nlohmann::json within = nlohmann::json::object();
+  within["return"] = planner.ret.contains(controller.ret.mean);
+  within["length"] = planner.length.contains(controller.length.mean);
+  nlohmann::json means = nlohmann::json::object();
+  for (const auto& [k, v] : controller.metrics) {
+    means[k] = v.mean;
+    if (planner.metrics.count(k)) within[k] = planner.metrics.at(k).contains(v.mean);
   }
-  nlohmann::json focused = nlohmann::json::object();
-  for (uint32_t o = 0; o < a.options.size(); ++o)
-    focused[a.options[o]] = {{"predicates", s.focused[o].predicates}, {"formula", s.focused[o].formula},
-                             {"text", s.focused[o].readable}};
-  return {{"options", a.options}, {"initial", a.initial},   {"accepting", acc},         {"states", states},
-          {"transitions", trans}, {"focused", focused},     {"traces", s.traces},       {"successes", s.successes}};
-}
-
-std::string automaton_dot(const Hierarchy& h, const Automaton& a, const std::string& title) {
-  std::string d = "digraph automaton {\n  rankdir=LR;\n  label=\"" + dot_escape(title) +
-                  "\";\n  labelloc=t;\n  node [fontname=\"Helvetica\", fontsize=10];\n  edge [fontname=\"Helvetica\", fontsize=10];\n"
-                  "  start [shape=point, label=\"\"];\n";
-  for (uint32_t q = 0; q < a.states.size(); ++q) {
-    std::string label = "q" + std::to_string(q);
-    if (a.states[q].accepting) label += "\\ntask accomplished";
-    size_t shown = 0;
-    for (const auto& [c, n] : a.states[q].conditions) {
-      if (shown++ == 3) {
-        label += "\\n(+" + std::to_string(a.states[q].conditions.size() - 3) + " more)";
-        break;
-      }
-      label += "\\n" + dot_escape(condition_text(h, c));
-    }
-    d += "  q" + std::to_string(q) + " [shape=" + (a.states[q].accepting ? "doublecircle" : "circle") + ", label=\"" + label +
-         "\"];\n";
+  nlohmann::json rules = nlohmann::json::array();
+  for (const auto& state : by_rule) {
+    nlohmann::json s = nlohmann::json::array();
+    for (const auto& [n, k] : state) s.push_back({{"decisions", n}, {"agreed", k}});
+    rules.push_back(s);
   }
-  d += "  start -> q" + std::to_string(a.initial) + ";\n";
-  for (uint32_t q = 0; q < a.states.size(); ++q)
-    for (uint32_t o = 0; o < a.options.size(); ++o)
-      if (a.transitions[q][o].first >= 0)
-        d += "  q" + std::to_string(q) + " -> q" + std::to_string(a.transitions[q][o].first) + " [label=\"" +
-             dot_escape(a.options[o]) + " (" + std::to_string(a.transitions[q][o].second) + ")\"];\n";
-  return d + "}\n";
+  nlohmann::json a = controller.to_json(), p = planner.to_json();
+  for (auto* j : {&a, &p}) j->erase("seconds"), j->erase("steps_per_second");
+  return {{"episodes", episodes}, {"decisions", decisions},  {"agreed", agreed},     {"agreement", agreement},
+          {"undecided", undecided}, {"success", success},     {"metrics", means},    {"automaton", a},
+          {"planner", p},           {"within_planner_interval", within}, {"by_rule", rules}};
 }
 
 std::vector<std::string> write_automaton_files(const Hierarchy& h, const SynthesisResult& s, const ReplayResult* rp,
@@ -351,9 +353,9 @@ std::vector<std::string> write_automaton_files(const Hierarchy& h, const Synthes
     j["minimised"] = a == &s.minimised;
     write_file_atomic(base + ".json", j.dump(2) + "\n");
     std::string title = std::string(a == &s.minimised ? "minimised" : "unminimised") + ": " +
-                        std::to_string(a->states.size()) + " states, " + std::to_string(s.successes) + "/" +
-                        std::to_string(s.traces) + " traces accepted";
-    write_file_atomic(base + ".dot", automaton_dot(h, *a, title));
+                        std::to_string(a->states.size()) + (a->states.size() == 1 ? " state, " : " states, ") +
+                        std::to_string(s.successes) + "/" + std::to_string(s.traces) + " traces accepted";
+    write_file_atomic(base + ".dot", automaton_dot(j, title));
     written.push_back(base + ".json");
     written.push_back(base + ".dot");
     if (have_dot) {
@@ -369,25 +371,34 @@ std::vector<std::string> write_automaton_files(const Hierarchy& h, const Synthes
 }
 
 nlohmann::json AutomatonSummary::to_json() const {
-  return {{"states", states},       {"unminimised_states", unminimised_states}, {"traces", traces},
-          {"successes", successes}, {"agreement", agreement},                   {"replay_success", replay_success},
-          {"files", files}};
+  return {{"states", states},     {"unminimised_states", unminimised_states}, {"traces", traces},
+          {"successes", successes}, {"rules", rules},                         {"agreement", replay.agreement},
+          {"replay_success", replay.success}, {"replay", replay.to_json()},   {"files", files}};
+}
+
+uint64_t replay_seed(const nlohmann::json& cfg) { return Rng::derive(cfg["seed"], 6000); }
+
+SynthesisParams synthesis_params(const nlohmann::json& cfg, uint32_t traces) {
+  SynthesisParams p;
+  p.traces = traces;
+  p.volley = cfg["volley"];
+  p.seed = Rng::derive(cfg["seed"], 5000);
+  p.lists.max_rules = cfg["automaton"]["max_rules"];
+  p.lists.max_literals = cfg["automaton"]["max_literals"];
+  return p;
 }
 
 AutomatonSummary synthesise_and_write(Hierarchy& h, const nlohmann::json& cfg, uint32_t traces, uint32_t replay_episodes,
                                       const std::string& dir) {
-  const uint32_t volley = cfg["volley"];
-  const uint64_t seed = cfg["seed"];
-  SynthesisResult s = synthesise(h, traces, volley, Rng::derive(seed, 5000));
-  ReplayResult r = replay(h, s, replay_episodes, volley, Rng::derive(seed, 6000));
+  SynthesisResult s = synthesise(h, synthesis_params(cfg, traces));
   AutomatonSummary sum;
-  sum.files = write_automaton_files(h, s, &r, dir);
+  sum.replay = replay(h, s.minimised, replay_episodes, cfg["volley"], replay_seed(cfg));
+  sum.files = write_automaton_files(h, s, &sum.replay, dir);
   sum.states = static_cast<uint32_t>(s.minimised.states.size());
   sum.unminimised_states = static_cast<uint32_t>(s.unminimised.states.size());
   sum.traces = s.traces;
   sum.successes = s.successes;
-  sum.agreement = r.agreement;
-  sum.replay_success = r.success;
+  for (const auto& q : s.minimised.states) sum.rules += static_cast<uint32_t>(q.decisions.rules.size());
   return sum;
 }
 

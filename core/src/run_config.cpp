@@ -47,7 +47,7 @@ const json& run_defaults() {
       "success_threshold": 0.5
     },
     "eval": {"episodes": 100},
-    "automaton": {"traces": 2000, "replay_episodes": 100}
+    "automaton": {"traces": 2000, "replay_episodes": 500, "max_rules": 12, "max_literals": 4}
   })");
   return d;
 }

@@ -36,6 +36,8 @@ double now_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+}  // namespace
+
 // Mean and a 95 % interval: Wilson's for rates (values all 0 or 1), normal otherwise.
 MetricStat summarise(const std::vector<double>& xs) {
   const double z = 1.959963984540054, n = static_cast<double>(xs.size());
@@ -52,6 +54,8 @@ MetricStat summarise(const std::vector<double>& xs) {
   s.high = centre + half;
   return s;
 }
+
+namespace {
 
 std::string fmt(double v) {
   std::ostringstream o;
@@ -647,29 +651,33 @@ EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes) {
   vp.volley = opt_.config["volley"];
   double t0 = now_seconds();
   std::vector<Episode> eps = run_volley_episodes(*h_, first_seed, episodes, VolleyMode::evaluate, vp);
+  EvalReport rep = episodes_report(*h_, eps);
+  rep.seconds = now_seconds() - t0;
+  rep.steps_per_second = rep.seconds > 0 ? rep.steps / rep.seconds : 0;
+  return rep;
+}
+
+EvalReport episodes_report(const Hierarchy& h, const std::vector<Episode>& eps) {
   EvalReport rep;
-  rep.episodes = episodes;
+  rep.episodes = static_cast<uint32_t>(eps.size());
   std::vector<double> rets, lens;
-  std::vector<std::vector<double>> per(h_->metric_names().size());
-  std::vector<double> share(h_->option_count(), 0.0), ended(h_->option_count(), 0.0);
-  uint64_t steps = 0;
+  std::vector<std::vector<double>> per(h.metric_names().size());
+  std::vector<double> share(h.option_count(), 0.0), ended(h.option_count(), 0.0);
   for (const auto& e : eps) {
     rets.push_back(e.ret);
     lens.push_back(e.length);
-    steps += e.length;
+    rep.steps += e.length;
     for (size_t i = 0; i < per.size(); ++i) per[i].push_back(e.metrics[i]);
     for (size_t k = 0; k < share.size(); ++k) share[k] += e.option_steps[k];
     if (e.terminated && !e.volleys.empty()) ended[e.volleys.back().option] += 1;
   }
   rep.ret = summarise(rets);
   rep.length = summarise(lens);
-  for (size_t i = 0; i < per.size(); ++i) rep.metrics[h_->metric_names()[i]] = summarise(per[i]);
+  for (size_t i = 0; i < per.size(); ++i) rep.metrics[h.metric_names()[i]] = summarise(per[i]);
   for (size_t k = 0; k < share.size(); ++k) {
-    rep.option_share[h_->option_names()[k]] = steps ? share[k] / steps : 0.0;
-    rep.terminated_in[h_->option_names()[k]] = episodes ? ended[k] / episodes : 0.0;
+    rep.option_share[h.option_names()[k]] = rep.steps ? share[k] / rep.steps : 0.0;
+    rep.terminated_in[h.option_names()[k]] = eps.empty() ? 0.0 : ended[k] / eps.size();
   }
-  rep.seconds = now_seconds() - t0;
-  rep.steps_per_second = rep.seconds > 0 ? steps / rep.seconds : 0;
   return rep;
 }
 

@@ -1,5 +1,6 @@
 include(GoogleTest)
-add_executable(test_automaton test_hopcroft.cpp test_synthesis.cpp)
+add_executable(test_automaton test_hopcroft.cpp test_decision_list.cpp test_synthesis.cpp)
 target_link_libraries(test_automaton PRIVATE hilorl::core GTest::gtest_main)
+target_compile_definitions(test_automaton PRIVATE HILORL_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 add_dependencies(test_automaton hilorl_testenvs hilorl_predicates_interval hilorl_planner_dlm hilorl_policy_ddpg)
 gtest_discover_tests(test_automaton PROPERTIES TIMEOUT 600)

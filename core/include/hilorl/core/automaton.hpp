@@ -4,6 +4,12 @@
 // merge states so that the map stays deterministic; mark acceptance by the task's success
 // metric; minimise with Hopcroft's algorithm; label states with their literals in words; export
 // JSON / DOT (/ SVG with Graphviz); and replay the automaton itself as the controller.
+//
+// Beyond Algorithm 3: the option an automaton state takes is not its most frequent edge but an
+// ordered decision list (decision_list.hpp) learned from every decision the planner took while
+// the automaton, followed as the controller follows it, was in that state. The planner's
+// decision depends on the initiation sets and on all options' circuits, not only on the focused
+// predicates of the option it took, so the edges alone do not say which option is taken when.
 #pragma once
 
 #include <map>
@@ -12,8 +18,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hilorl/core/decision_list.hpp"
 #include "hilorl/core/dfa.hpp"
 #include "hilorl/core/hierarchy.hpp"
+#include "hilorl/core/trainer.hpp"
 
 namespace hilorl {
 
@@ -24,12 +32,24 @@ struct Condition {
   std::vector<uint32_t> predicates;
   std::vector<uint8_t> values;
   std::vector<uint32_t> unavailable;  // options outside their initiation sets, ascending
+  std::vector<uint32_t> available;    // options that must be able to start (only in edited files)
   bool operator<(const Condition& o) const {
     if (predicates != o.predicates) return predicates < o.predicates;
-    return values != o.values ? values < o.values : unavailable < o.unavailable;
+    if (values != o.values) return values < o.values;
+    return unavailable != o.unavailable ? unavailable < o.unavailable : available < o.available;
   }
   bool operator==(const Condition& o) const {
-    return predicates == o.predicates && values == o.values && unavailable == o.unavailable;
+    return predicates == o.predicates && values == o.values && unavailable == o.unavailable && available == o.available;
+  }
+  template <class P, class A>
+  bool holds(const P* preds, const A* avail) const {
+    for (size_t i = 0; i < predicates.size(); ++i)
+      if ((preds[predicates[i]] > 0.5) != (values[i] != 0)) return false;
+    for (uint32_t o : unavailable)
+      if (avail[o]) return false;
+    for (uint32_t o : available)
+      if (!avail[o]) return false;
+    return true;
   }
 };
 
@@ -37,6 +57,14 @@ struct AutomatonState {
   std::vector<std::pair<Condition, uint64_t>> conditions;  // disjunction, with visit counts
   uint64_t visits = 0;
   bool accepting = false;  // the task-accomplished state
+  DecisionList decisions;  // which option the state takes
+  // Does one of the conditions hold? (The controller enters the state when it does.)
+  template <class P, class A>
+  bool holds(const P* preds, const A* avail) const {
+    for (const auto& [c, n] : conditions)
+      if (c.holds(preds, avail)) return true;
+    return false;
+  }
 };
 
 struct Automaton {
@@ -56,30 +84,84 @@ struct FocusedSet {
   std::string formula, readable;
 };
 
+// The automaton as the controller. At an episode's first decision it is in the initial state;
+// at every later one it follows the transition of the option it took last when the target's
+// condition holds (else it stays); then its state's decision list chooses. When no rule applies
+// (the default's option may not start) it takes the first option that may start.
+class AutomatonController {
+ public:
+  explicit AutomatonController(const Automaton& a) : a_(&a) {}
+  void start() { state_ = -1, option_ = -1; }
+  // Move to this decision's state (as decide does) without choosing; then take(option).
+  template <class P, class A>
+  uint32_t advance(const P* preds, const A* available) {
+    if (state_ < 0) {
+      state_ = a_->initial;
+    } else if (option_ >= 0) {
+      const int32_t t = a_->transitions[state_][option_].first;
+      if (t >= 0 && a_->states[t].holds(preds, available)) state_ = t;
+    }
+    return static_cast<uint32_t>(state_);
+  }
+  void take(uint32_t option) { option_ = option; }
+  // The option to take; `rule` gets the deciding rule (DecisionList::decide; kNoRule: fallback).
+  uint32_t decide(const double* preds, const uint32_t* available, int32_t* rule = nullptr);
+  uint32_t state() const { return static_cast<uint32_t>(state_); }
+
+ private:
+  const Automaton* a_;
+  int32_t state_ = -1, option_ = -1;
+};
+
+struct SynthesisParams {
+  uint32_t traces = 2000, volley = 4;
+  uint64_t seed = 0;
+  DecisionListParams lists;  // `preferred` is filled with the focused predicates
+};
+
 struct SynthesisResult {
   Automaton unminimised, minimised;
   std::vector<FocusedSet> focused;  // per option
   uint32_t traces = 0, successes = 0;
+  uint64_t decisions = 0;   // every decision of the traces (the decision lists' samples)
+  uint64_t undecided = 0;   // of those, the ones no rule of the minimised automaton decides
+  double fit = 0;           // the minimised lists' agreement with the planner on the traces
 };
 
 // Run `traces` seeded episodes with deterministic decisions and build the automata.
+SynthesisResult synthesise(Hierarchy& h, const SynthesisParams& p);
 SynthesisResult synthesise(Hierarchy& h, uint32_t traces, uint32_t volley, uint64_t seed);
 
 struct ReplayResult {
   uint32_t episodes = 0;
-  double agreement = 0;  // fraction of decisions where the automaton chose as the planner would
-  double success = 0;    // mean of the success metric under the automaton's control
-  std::map<std::string, double> metrics;
+  uint64_t decisions = 0, agreed = 0;
+  uint64_t undecided = 0;  // decisions no rule decided (the controller's fallback)
+  double agreement = 0;    // fraction of decisions where the automaton chose as the planner would
+  double success = 0;      // mean of the success metric under the automaton's control
+  EvalReport controller;   // the task metrics under the automaton's control
+  EvalReport planner;      // the planner's on the same episodes
+  // Per state: decisions each rule decided (the default last) and how many as the planner.
+  std::vector<std::vector<std::pair<uint64_t, uint64_t>>> by_rule;
   nlohmann::json to_json() const;
 };
 
-// The minimised automaton as the controller: its state follows the predicates (a transition
-// out of the current state is taken when its target's condition holds), and the state's most
-// frequent option that may start acts.
-ReplayResult replay(Hierarchy& h, const SynthesisResult& s, uint32_t episodes, uint32_t volley, uint64_t seed);
+// The automaton as the controller on `episodes` seeded episodes, asking the planner at every
+// decision what it would have taken, and the planner itself on the same episodes.
+ReplayResult replay(Hierarchy& h, const Automaton& a, uint32_t episodes, uint32_t volley, uint64_t seed);
+
+// ---- the automaton file (automaton_file.cpp)
 
 nlohmann::json automaton_json(const Hierarchy& h, const Automaton& a, const SynthesisResult& s);
-std::string automaton_dot(const Hierarchy& h, const Automaton& a, const std::string& title);
+// DOT from the JSON form (its texts): boxes with the states' conditions and decision lists,
+// wrapped; transitions labelled by their options.
+std::string automaton_dot(const nlohmann::json& automaton, const std::string& title);
+// An automaton file, checked against the run's predicates and options; errors name the file,
+// the state and the rule or transition.
+Automaton load_automaton(const Hierarchy& h, const nlohmann::json& j, const std::string& where);
+Automaton load_automaton_file(const Hierarchy& h, const std::string& path);
+// A guard or condition in words / as a formula over p<i>, e.g. "NOT merge_left may start".
+std::string guard_text(const Hierarchy& h, const std::vector<Literal>& guard);
+std::string guard_formula(const Hierarchy& h, const std::vector<Literal>& guard);
 
 // Write automaton{,_unminimised}.{json,dot} (and .svg when Graphviz's `dot` is installed) and
 // replay.json into `dir`; returns the paths written.
@@ -88,13 +170,17 @@ std::vector<std::string> write_automaton_files(const Hierarchy& h, const Synthes
 
 struct AutomatonSummary {
   std::vector<std::string> files;
-  uint32_t states = 0, unminimised_states = 0, traces = 0, successes = 0;
-  double agreement = 0, replay_success = 0;
+  uint32_t states = 0, unminimised_states = 0, traces = 0, successes = 0, rules = 0;
+  ReplayResult replay;
   nlohmann::json to_json() const;
 };
 
+// The replay's episodes: seeded apart from training, validation, evaluation and the traces.
+uint64_t replay_seed(const nlohmann::json& run_config);
+SynthesisParams synthesis_params(const nlohmann::json& run_config, uint32_t traces);
+
 // Synthesise from `traces` traces, replay over `replay_episodes`, write the files into `dir`;
-// seeds and the volley come from the run config.
+// seeds, the volley and the lists' caps come from the run config.
 AutomatonSummary synthesise_and_write(Hierarchy& h, const nlohmann::json& run_config, uint32_t traces,
                                       uint32_t replay_episodes, const std::string& dir);
 

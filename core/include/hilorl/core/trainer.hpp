@@ -17,6 +17,7 @@
 
 #include "hilorl/core/hierarchy.hpp"
 #include "hilorl/core/rng.hpp"
+#include "hilorl/core/volley.hpp"
 
 namespace hilorl {
 
@@ -43,12 +44,16 @@ struct TrainOptions {
 
 struct MetricStat {
   double mean = 0, low = 0, high = 0;  // 95 % confidence interval
+  // Within the interval, up to rounding (Wilson's bound for an all-zero rate is 0 only nearly).
+  bool contains(double v) const { return v >= low - 1e-12 && v <= high + 1e-12; }
   nlohmann::json to_json() const { return {{"mean", mean}, {"ci95", {low, high}}}; }
 };
 
 // The mean of xs and mean +- quantile x its standard error (sample variance; no interval for
 // fewer than 2 values): quantile 1.96 for a normal 95 % interval, Student's t for few samples.
 MetricStat mean_interval(const std::vector<double>& xs, double quantile);
+// Mean and a 95 % interval: Wilson's for rates (values all 0 or 1), mean_interval's otherwise.
+MetricStat summarise(const std::vector<double>& xs);
 
 struct EvalReport {
   uint32_t episodes = 0;
@@ -59,8 +64,13 @@ struct EvalReport {
   // acted: on highway, where the crashes happen; on Fetch-like tasks, which option finishes.
   std::map<std::string, double> terminated_in;
   double seconds = 0, steps_per_second = 0;
+  uint64_t steps = 0;
   nlohmann::json to_json() const;
 };
+
+// The evaluation of these episodes (every metric with its interval, the option shares, where
+// they terminated); seconds and steps per second are the caller's to fill.
+EvalReport episodes_report(const Hierarchy& h, const std::vector<Episode>& episodes);
 
 // Thrown when TrainOptions::interrupt is set; the last checkpoint is intact.
 struct Interrupted : Error {
