@@ -375,7 +375,8 @@ std::string automaton_dot(const json& a, const std::string& title) {
   for (const auto& s : states) {
     const std::string q = "q" + s.at("id").dump();
     std::string label = q + (s.value("initial", false) ? "  (initial)" : "") + (s.value("accepting", false) ? "  task accomplished" : "") + "\\l";
-    const json conds = s.value("conditions", json::array());
+    // One state: it is never left, so its conditions say nothing; it is its decision list.
+    const json conds = states.size() > 1 ? s.value("conditions", json::array()) : json::array();
     for (size_t i = 0; i < conds.size() && i < 3; ++i) label += lines(conds[i].value("text", "?"), i ? "or   " : "when ", "     ");
     if (conds.size() > 3) label += "     (+" + std::to_string(conds.size() - 3) + " more)\\l";
     if (auto dl = s.find("decision_list"); dl != s.end() && dl->is_object()) {
@@ -388,9 +389,13 @@ std::string automaton_dot(const json& a, const std::string& title) {
     d += "  " + q + " [label=\"" + label + "\"" + (s.value("accepting", false) ? ", peripheries=2" : "") + "];\n";
   }
   d += "  start -> q" + a.at("initial").dump() + ";\n";
-  for (const auto& t : a.value("transitions", json::array()))
-    d += "  q" + t.at("from").dump() + " -> q" + t.at("to").dump() + " [label=\"" + dot_escape(t.value("option", "?")) + " (" +
-         t.value("count", json(0)).dump() + ")\"];\n";
+  // One edge per pair of states, labelled with every option that takes it.
+  std::map<std::pair<std::string, std::string>, std::string> edges;
+  for (const auto& t : a.value("transitions", json::array())) {
+    std::string& l = edges[{t.at("from").dump(), t.at("to").dump()}];
+    l += (l.empty() ? "" : "\\n") + dot_escape(t.value("option", "?")) + " (" + t.value("count", json(0)).dump() + ")";
+  }
+  for (const auto& [ft, label] : edges) d += "  q" + ft.first + " -> q" + ft.second + " [label=\"" + label + "\"];\n";
   return d + "}\n";
 }
 

@@ -374,12 +374,41 @@ std::string eval_section(const std::string& run_dir) {
 
 // ------------------------------------------------------------------ automaton
 
+std::string counts(const json& r) {
+  if (!r.contains("decisions")) return "";
+  return " <span class=\"dim\">(" + html_escape(r["decisions"].dump()) + " / " + html_escape(r.value("agreed", json()).dump()) +
+         ")</span>";
+}
+
+// A state's decision list: IF guard THEN option, ELSE IF ..., ELSE default; the raw formula beside.
+std::string decision_list_html(const json& state) {
+  auto dl = state.find("decision_list");
+  if (dl == state.end() || !dl->is_object()) return "<span class=\"dim\">no decision list</span>";
+  std::string o = "<ol class=\"rules\">";
+  const json rules = dl->value("rules", json::array());
+  for (size_t i = 0; i < rules.size(); ++i) {
+    const json& r = rules[i];
+    o += "<li><span class=\"kw\">" + std::string(i ? "ELSE IF" : "IF") + "</span> <span class=\"guard\">" +
+         html_escape(r.value("text", std::string("?"))) + "</span> <span class=\"kw\">THEN</span> <b>" +
+         html_escape(r.value("option", std::string("?"))) + "</b>" + counts(r);
+    if (r.contains("formula")) o += "<br><code class=\"dim\">" + html_escape(r.value("formula", std::string())) + "</code>";
+    o += "</li>";
+  }
+  if (auto d = dl->find("default"); d != dl->end() && d->is_object())
+    o += "<li><span class=\"kw\">" + std::string(rules.empty() ? "always" : "ELSE") + "</span> <b>" +
+         html_escape(d->value("option", std::string("?"))) + "</b>" + counts(*d) + "</li>";
+  return o + "</ol>";
+}
+
 std::string automaton_tables(const json& a, const std::string& path) {
   std::string o;
   auto states = a.find("states");
   if (states == a.end() || !states->is_array()) throw Error(path + ": 'states' missing or not an array");
-  o += "<h3>States</h3>\n<table class=\"states\"><thead><tr><th>state</th><th></th><th>visits</th><th>conditions "
-       "(visits)</th></tr></thead><tbody>\n";
+  o += "<h3>States</h3>\n<p class=\"dim\">The automaton enters a state when one of its conditions holds after the "
+       "transition's option; the state's decision list then chooses: the first rule whose guard holds and whose option "
+       "may start, else the default. Counts: synthesis decisions the rule decided / of them as the planner.</p>\n"
+       "<table class=\"states\"><thead><tr><th>state</th><th></th><th>visits</th><th>conditions (visits)</th>"
+       "<th>decides</th></tr></thead><tbody>\n";
   for (const auto& s : *states) {
     if (!s.is_object() || !s.contains("id")) throw Error(path + ": a state without an id");
     std::string flags;
@@ -397,7 +426,7 @@ std::string automaton_tables(const json& a, const std::string& path) {
     } else {
       o += "<span class=\"dim\">none recorded</span>";
     }
-    o += "</td></tr>\n";
+    o += "</td><td>" + decision_list_html(s) + "</td></tr>\n";
   }
   o += "</tbody></table>\n";
   if (auto t = a.find("transitions"); t != a.end() && t->is_array()) {
@@ -447,17 +476,42 @@ std::string automaton_section(const std::string& run_dir) {
   const std::string rpath = dir + "/replay.json";
   if (auto r = read_json(rpath)) {
     if (!r->is_object()) throw Error(rpath + ": expected a JSON object");
-    o += "<h3>Replay <span class=\"dim\">(the automaton as the controller)</span></h3>\n<table class=\"replay\"><tbody>\n";
+    o += "<h3>Replay <span class=\"dim\">(the automaton as the controller, on held-out episodes)</span></h3>\n<table "
+         "class=\"replay\"><tbody>\n";
     o += "<tr><td>episodes</td><td class=\"n\">" + fmt(jnum(*r, "episodes", rpath)) + "</td></tr>\n";
     o += "<tr><td>agreement with the planner</td><td class=\"n\">" + fmt(jnum(*r, "agreement", rpath)) + "</td></tr>\n";
+    if (r->contains("decisions")) {
+      o += "<tr><td>decisions</td><td class=\"n\">" + fmt(jnum(*r, "decisions", rpath)) + "</td></tr>\n";
+      o += "<tr><td>decided by no rule</td><td class=\"n\">" + fmt(jnum(*r, "undecided", rpath)) + "</td></tr>\n";
+    }
     o += "<tr><td>success</td><td class=\"n\">" + fmt(jnum(*r, "success", rpath)) + "</td></tr>\n";
-    if (auto m = r->find("metrics"); m != r->end() && m->is_object())
+    o += "</tbody></table>\n";
+    auto ctl = r->find("automaton"), pl = r->find("planner");
+    if (ctl != r->end() && pl != r->end() && ctl->is_object() && pl->is_object()) {
+      // The task metrics under the automaton's control against the planner's, same episodes.
+      o += "<table class=\"compare\"><thead><tr><th></th><th>automaton</th><th>95 % CI</th><th>planner</th><th>95 % CI</th>"
+           "<th></th></tr></thead><tbody>\n";
+      const json within = r->value("within_planner_interval", json::object());
+      const auto row = [&](const std::string& label, const json& a, const json& p, const std::string& key, const std::string& w) {
+        const std::string note = within.contains(w) && within[w].is_boolean() && !within[w].get<bool>() ? "outside the planner's interval" : "";
+        return "<tr><td>" + html_escape(label) + "</td>" + stat_cells(a, key, rpath + " automaton") + stat_cells(p, key, rpath + " planner") +
+               "<td class=\"note\">" + note + "</td></tr>\n";
+      };
+      o += row("return", *ctl, *pl, "mean_return", "return");
+      o += row("episode length", *ctl, *pl, "mean_length", "length");
+      const json cm = ctl->value("metrics", json::object()), pm = pl->value("metrics", json::object());
+      for (const auto& [k, v] : cm.items())
+        if (pm.contains(k)) o += row(k, cm, pm, k, k);
+      o += "</tbody></table>\n";
+    } else if (auto m = r->find("metrics"); m != r->end() && m->is_object()) {
+      o += "<table class=\"replay\"><tbody>\n";
       for (const auto& [k, v] : m->items())
         o += "<tr><td>" + html_escape(k) + "</td><td class=\"n\">" + (v.is_number() ? fmt(v.get<double>()) : html_escape(v.dump())) +
              "</td></tr>\n";
-    o += "</tbody></table>\n";
+      o += "</tbody></table>\n";
+    }
   }
-  return o;
+  return "<div class=\"automaton\">" + o + "</div>\n";
 }
 
 // ------------------------------------------------------------------ frames
@@ -481,7 +535,8 @@ nav a{margin-right:14px}.dim{color:#777;font-weight:normal}.note{color:#855;font
 table{border-collapse:collapse;margin:6px 0 12px}th,td{border:1px solid #ddd;padding:3px 8px;text-align:left;vertical-align:top}
 th{background:#f3f3f3}td.n{text-align:right;font-variant-numeric:tabular-nums}
 td.barcell{width:220px}.bar{height:10px;background:#4a7fc1}
-ul.conds{margin:0;padding-left:16px}
+ul.conds{margin:0;padding-left:16px}ol.rules{margin:0;padding-left:20px}ol.rules .kw{color:#555;font-size:.85em}
+ol.rules code{font-size:.8em;overflow-wrap:anywhere}.automaton td{overflow-wrap:anywhere}
 .plots{display:flex;flex-wrap:wrap;gap:6px}
 svg.plot{background:#fff}svg.plot .frame{fill:none;stroke:#bbb}svg.plot .grid{stroke:#eee}
 svg.plot .ln{fill:none;stroke:#2c6db5;stroke-width:1.6}svg.plot .pn{fill:#2c6db5}
@@ -504,6 +559,15 @@ window.addEventListener('load',function(){
   b.dataset.svgs=String(document.querySelectorAll('svg').length);
   b.dataset.images=String(imgs.length);
   b.dataset.brokenImages=String(broken);
+  // Layout: the automaton section's right edge against the page's, and its figure's scale.
+  var sec=document.querySelector('div.automaton');
+  if(sec){var right=0,els=sec.querySelectorAll('*');
+    for(var k=0;k<els.length;k++){right=Math.max(right,els[k].getBoundingClientRect().right);}
+    b.dataset.automatonRight=String(Math.ceil(right));
+    b.dataset.pageWidth=String(document.documentElement.clientWidth);
+    var fig=sec.querySelector('.figure svg');
+    if(fig&&fig.width&&fig.width.baseVal&&fig.width.baseVal.value>0)
+      b.dataset.automatonFigureScale=(fig.getBoundingClientRect().width/fig.width.baseVal.value).toFixed(3);}
   if(window.hlrErrors.length)b.dataset.errors=window.hlrErrors.join(' | ');
   b.dataset.rendered=(broken===0&&window.hlrErrors.length===0)?'ok':'failed';
 });

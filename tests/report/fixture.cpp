@@ -38,21 +38,29 @@ void write_fixture_run(const std::string& dir) {
   "seconds": 0.5,
   "steps_per_second": 690
 })");
-  put(dir + "/automaton/automaton.json", R"({
+  put(dir + "/automaton/automaton.json", R"J({
   "options": ["go_to_a", "go_to_b"], "initial": 0, "accepting": [2],
   "states": [
     {"id": 0, "initial": true, "accepting": false, "visits": 300,
-     "conditions": [{"text": "not at <a> & 'far'", "visits": 300, "literals": []}]},
+     "conditions": [{"text": "not at <a> & 'far'", "visits": 300, "literals": []}],
+     "decision_list": {"rules": [
+        {"option": "go_to_b", "text": "the distance to waypoint A is less than the radius AND NOT the key is needed AND NOT go_to_a may start",
+         "formula": "p1 AND NOT p2 AND NOT may_start(go_to_a)", "decisions": 12, "agreed": 11},
+        {"option": "go_to_a", "text": "the distance to waypoint B is at least twice the distance between the two waypoints",
+         "formula": "p3", "decisions": 250, "agreed": 250}],
+       "default": {"option": "go_to_a", "decisions": 38, "agreed": 38}}},
     {"id": 1, "initial": false, "accepting": false, "visits": 290,
-     "conditions": [{"text": "at a", "visits": 290, "literals": []}]},
-    {"id": 2, "initial": false, "accepting": true, "visits": 285, "conditions": []}
+     "conditions": [{"text": "at a", "visits": 290, "literals": []}],
+     "decision_list": {"rules": [], "default": {"option": "go_to_b", "decisions": 290, "agreed": 290}}},
+    {"id": 2, "initial": false, "accepting": true, "visits": 285, "conditions": [],
+     "decision_list": {"rules": [], "default": {"option": "go_to_b"}}}
   ],
   "transitions": [{"from": 0, "option": "go_to_a", "to": 1, "count": 300},
                   {"from": 1, "option": "go_to_b", "to": 2, "count": 285}],
   "focused": {"go_to_a": {"predicates": [0], "formula": "not p0", "text": "not at a"},
               "go_to_b": {"predicates": [0], "formula": "p0", "text": "at a"}},
   "traces": 300, "successes": 285, "minimised": true
-})");
+})J");
   put(dir + "/automaton/automaton_unminimised.json", R"({"states": [{"id": 0}, {"id": 1}, {"id": 2}, {"id": 3}]})");
   // Graphviz-style output: prolog, DOCTYPE and comment before the <svg> element.
   const std::string svg =
@@ -67,8 +75,13 @@ void write_fixture_run(const std::string& dir) {
       "stroke=\"black\"/><text x=\"100\" y=\"24\" text-anchor=\"middle\">fixture-q2</text></g></g>\n</svg>\n";
   put(dir + "/automaton/automaton.svg", svg);
   put(dir + "/automaton/automaton_unminimised.svg", svg);
-  put(dir + "/automaton/replay.json",
-      R"({"episodes": 100, "agreement": 0.985, "success": 0.93, "metrics": {"reached_b": 0.93}})");
+  put(dir + "/automaton/replay.json", R"({"episodes": 100, "agreement": 0.985, "decisions": 400, "agreed": 394,
+  "undecided": 0, "success": 0.93, "metrics": {"reached_b": 0.93},
+  "automaton": {"episodes": 100, "mean_return": {"mean": 12, "ci95": [10.5, 13.5]}, "mean_length": {"mean": 18, "ci95": [17, 19]},
+                "metrics": {"reached_b": {"mean": 0.93, "ci95": [0.86, 0.97]}}},
+  "planner": {"episodes": 100, "mean_return": {"mean": 12.5, "ci95": [11, 14]}, "mean_length": {"mean": 17.5, "ci95": [16.5, 18.5]},
+              "metrics": {"reached_b": {"mean": 0.97, "ci95": [0.94, 0.99]}}},
+  "within_planner_interval": {"return": true, "length": true, "reached_b": false}})");
 }
 
 ReportInputs fixture_frames() {

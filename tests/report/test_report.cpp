@@ -95,6 +95,26 @@ TEST(Report, FixturePageHasEverySection) {
   EXPECT_NE(h.find("<td>q2</td><td>accepting</td>"), std::string::npos);
   EXPECT_NE(h.find("<code>not p0</code>"), std::string::npos);
   EXPECT_NE(h.find("<td>agreement with the planner</td><td class=\"n\">0.985</td>"), std::string::npos);
+  // Each state's decision list in order, in words and as a formula, with its counts; a list
+  // with no rules reads "always".
+  const size_t r1 = h.find("<span class=\"kw\">IF</span> <span class=\"guard\">the distance to waypoint A is less than the radius"),
+               r2 = h.find("<span class=\"kw\">ELSE IF</span> <span class=\"guard\">the distance to waypoint B"),
+               r3 = h.find("<span class=\"kw\">ELSE</span> <b>go_to_a</b> <span class=\"dim\">(38 / 38)</span>");
+  EXPECT_NE(r1, std::string::npos);
+  EXPECT_LT(r1, r2);
+  EXPECT_LT(r2, r3);
+  EXPECT_NE(r3, std::string::npos);
+  EXPECT_NE(h.find("<code class=\"dim\">p1 AND NOT p2 AND NOT may_start(go_to_a)</code>"), std::string::npos);
+  EXPECT_NE(h.find("<b>go_to_b</b> <span class=\"dim\">(12 / 11)</span>"), std::string::npos);
+  EXPECT_NE(h.find("<span class=\"kw\">always</span> <b>go_to_b</b> <span class=\"dim\">(290 / 290)</span>"), std::string::npos);
+  // The replay against the planner on the same episodes, with intervals and the misses marked.
+  EXPECT_NE(h.find("<tr><td>return</td><td class=\"n\">12</td><td class=\"n\">[10.5, 13.5]</td><td class=\"n\">12.5</td>"
+                   "<td class=\"n\">[11, 14]</td><td class=\"note\"></td></tr>"),
+            std::string::npos);
+  EXPECT_NE(h.find("<tr><td>reached_b</td><td class=\"n\">0.93</td><td class=\"n\">[0.86, 0.97]</td><td class=\"n\">0.97</td>"
+                   "<td class=\"n\">[0.94, 0.99]</td><td class=\"note\">outside the planner's interval</td></tr>"),
+            std::string::npos);
+  EXPECT_NE(h.find("<td>decided by no rule</td><td class=\"n\">0</td>"), std::string::npos);
   EXPECT_NE(h.find("<summary>Unminimised automaton</summary>"), std::string::npos);
   // Frames: data-URI images that decode back to the SVG given (with the namespace added).
   EXPECT_EQ(count(h, "<img class=\"frame\" alt=\"step "), 2u);
