@@ -42,10 +42,15 @@ json literals_json(const Hierarchy& h, const std::vector<Literal>& g) {
   return a;
 }
 
+// A rule's guard in words; an empty one reads as what it implies, "<option> may start".
+std::string rule_text(const Hierarchy& h, const Rule& r) {
+  return r.guard.empty() ? h.option_names()[r.option] + " may start" : guard_text(h, r.guard);
+}
+
 std::string list_text(const Hierarchy& h, const DecisionList& d) {
   std::string s;
   for (size_t i = 0; i < d.rules.size(); ++i)
-    s += (i ? "ELSE IF " : "IF ") + guard_text(h, d.rules[i].guard) + " THEN " + h.option_names()[d.rules[i].option] + "\n";
+    s += (i ? "ELSE IF " : "IF ") + rule_text(h, d.rules[i]) + " THEN " + h.option_names()[d.rules[i].option] + "\n";
   const std::string def = d.default_option >= 0 ? h.option_names()[d.default_option] : "?";
   return s + (d.rules.empty() ? def : "ELSE " + def);
 }
@@ -209,7 +214,7 @@ json automaton_json(const Hierarchy& h, const Automaton& a, const SynthesisResul
     const DecisionList& d = st.decisions;
     json rules = json::array();
     for (const Rule& r : d.rules)
-      rules.push_back({{"option", a.options[r.option]}, {"if", literals_json(h, r.guard)}, {"text", guard_text(h, r.guard)},
+      rules.push_back({{"option", a.options[r.option]}, {"if", literals_json(h, r.guard)}, {"text", rule_text(h, r)},
                        {"formula", guard_formula(h, r.guard)}, {"decisions", r.decisions}, {"agreed", r.agreed}});
     json list = {{"rules", rules}, {"text", list_text(h, d)}};
     if (d.default_option >= 0)

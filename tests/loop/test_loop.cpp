@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "hilorl/core/automaton.hpp"
 #include "hilorl/core/checkpoint.hpp"
 #include "hilorl/core/run_config.hpp"
 #include "hilorl/core/sweep.hpp"
@@ -710,5 +711,31 @@ TEST(Loop, DecisionsAreTakenAmongTheAvailableOptions) {
     EXPECT_EQ(ep.volleys.front().option, 0u);
     for (const Volley& v : ep.volleys) EXPECT_EQ(v.option, v.available[1] ? 1u : 0u);
   }
+  fs::remove_all(o.out_dir);
+}
+
+// The automaton round trip on highway with a small budget, as `hilorl run` / `hilorl automaton`
+// write it and `hilorl eval --automaton` reads it: synthesise and replay, write the files, load
+// automaton.json and replay it on the replay's episodes: the same numbers.
+TEST(Loop, HighwayAutomatonFileReplaysAsSynthesised) {
+  TrainOptions o;
+  o.config = resolve_run_config("env.highway", "",
+                                {"seed=0", "pretrain.steps=600", "pretrain.eval_every=300", "pretrain.restarts=1",
+                                 "planner_training.epochs=2", "planner_training.episodes=4", "joint.epochs=1",
+                                 "joint.episodes=2", "joint.select.restarts=1", "joint.select.episodes=0",
+                                 "eval.episodes=10", "automaton.replay_episodes=20"});
+  o.out_dir = tmpdir("highway-automaton");
+  Trainer t(registry(), o);
+  t.run();
+  Hierarchy& h = t.hierarchy();
+  const AutomatonSummary sum = synthesise_and_write(h, o.config, 40, 20, o.out_dir + "/automaton");
+  EXPECT_EQ(sum.replay.episodes, 20u);
+  EXPECT_GT(sum.replay.decisions, 0u);
+  EXPECT_EQ(sum.replay.planner.episodes, 20u);
+  const Automaton a = load_automaton_file(h, o.out_dir + "/automaton/automaton.json");
+  const ReplayResult again = replay(h, a, o.config["automaton"]["replay_episodes"], o.config["volley"], replay_seed(o.config));
+  EXPECT_EQ(again.to_json(), sum.replay.to_json());
+  nlohmann::json written = nlohmann::json::parse(slurp(o.out_dir + "/automaton/replay.json"));
+  EXPECT_EQ(written, sum.replay.to_json());
   fs::remove_all(o.out_dir);
 }
