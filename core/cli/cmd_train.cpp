@@ -183,7 +183,9 @@ void add_train(CLI::App& app, Context& ctx) {
       ->excludes("--option");
   ev->add_option("--episodes", *episodes, "Episodes")->capture_default_str();
   ev->add_option("--workers", *ev_workers, "Rollout worker threads");
-  ev->add_flag("--json", *ev_json, "Print JSON (episodes, mean_return, mean_length, metrics with 95 % intervals, option_share, terminated_in)");
+  ev->add_flag("--json", *ev_json,
+              "Print JSON (episodes, mean_return, mean_length, metrics with 95 % intervals, option_share, terminated_in; "
+              "with --automaton: replay.json's, the automaton's and the planner's evaluations and their agreement)");
   ev->callback([&ctx, ev, run_dir, episodes, ev_json, ev_workers, ev_option, ev_automaton] {
     auto t = Trainer::open_run(ctx.registry(), *run_dir, *ev_workers);
     if (!ev_automaton->empty()) {

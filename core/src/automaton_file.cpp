@@ -209,7 +209,7 @@ json automaton_json(const Hierarchy& h, const Automaton& a, const SynthesisResul
     json conds = json::array();
     for (const auto& [c, n] : st.conditions) {
       const std::vector<Literal> g = condition_literals(c);
-      conds.push_back({{"literals", literals_json(h, g)}, {"text", guard_text(h, g)}, {"visits", n}});
+      conds.push_back({{"literals", literals_json(h, g)}, {"text", guard_text(h, g)}, {"formula", guard_formula(h, g)}, {"visits", n}});
     }
     const DecisionList& d = st.decisions;
     json rules = json::array();
