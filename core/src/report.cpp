@@ -418,11 +418,20 @@ std::string automaton_tables(const json& a, const std::string& path) {
          (s.contains("visits") ? html_escape(s["visits"].dump()) : "") + "</td><td>";
     auto conds = s.find("conditions");
     if (conds != s.end() && conds->is_array() && !conds->empty()) {
+      // The most visited few in view, the rest folded (a state merged from many can have dozens).
+      constexpr size_t kShown = 4;
+      const auto item = [](const json& c) {
+        return "<li>" + html_escape(c.value("text", std::string("?"))) + " <span class=\"dim\">(" +
+               (c.contains("visits") ? html_escape(c["visits"].dump()) : "") + ")</span></li>";
+      };
       o += "<ul class=\"conds\">";
-      for (const auto& c : *conds)
-        o += "<li>" + html_escape(c.value("text", std::string("?"))) + " <span class=\"dim\">(" +
-             (c.contains("visits") ? html_escape(c["visits"].dump()) : "") + ")</span></li>";
+      for (size_t i = 0; i < conds->size() && i < kShown; ++i) o += item((*conds)[i]);
       o += "</ul>";
+      if (conds->size() > kShown) {
+        o += "<details><summary>" + std::to_string(conds->size() - kShown) + " more</summary><ul class=\"conds\">";
+        for (size_t i = kShown; i < conds->size(); ++i) o += item((*conds)[i]);
+        o += "</ul></details>";
+      }
     } else {
       o += "<span class=\"dim\">none recorded</span>";
     }
@@ -459,12 +468,12 @@ std::string automaton_section(const std::string& run_dir) {
   if (a) {
     if (!a->is_object()) throw Error(jpath + ": expected a JSON object");
     size_t n = a->contains("states") && (*a)["states"].is_array() ? (*a)["states"].size() : 0;
-    o += "<p>Minimised automaton: " + std::to_string(n) + " states";
+    o += "<p>Minimised automaton: " + std::to_string(n) + (n == 1 ? " state" : " states");
     if (a->contains("traces"))
       o += ", from " + html_escape((*a)["traces"].dump()) + " traces (" + html_escape(a->value("successes", json()).dump()) +
            " accepted)";
     if (auto u = read_json(dir + "/automaton_unminimised.json"); u && u->contains("states") && (*u)["states"].is_array())
-      o += "; unminimised " + std::to_string((*u)["states"].size()) + " states";
+      o += "; unminimised " + std::to_string((*u)["states"].size()) + ((*u)["states"].size() == 1 ? " state" : " states");
     o += ".</p>\n";
   }
   if (svg) o += "<div class=\"figure\">" + inline_svg(*svg, dir + "/automaton.svg") + "</div>\n";
