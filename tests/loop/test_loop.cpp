@@ -737,5 +737,20 @@ TEST(Loop, HighwayAutomatonFileReplaysAsSynthesised) {
   EXPECT_EQ(again.to_json(), sum.replay.to_json());
   nlohmann::json written = nlohmann::json::parse(slurp(o.out_dir + "/automaton/replay.json"));
   EXPECT_EQ(written, sum.replay.to_json());
+  // Edited as a person would: drop every merge rule and default to accelerate: no lane changes.
+  nlohmann::json edited = nlohmann::json::parse(slurp(o.out_dir + "/automaton/automaton.json"));
+  for (auto& st : edited["states"]) {
+    auto& dl = st["decision_list"];
+    nlohmann::json kept = nlohmann::json::array();
+    for (const auto& r : dl["rules"])
+      if (r["option"].get<std::string>().rfind("merge_", 0) != 0) kept.push_back(r);
+    dl["rules"] = kept;
+    dl["default"] = {{"option", "accelerate"}};
+  }
+  const ReplayResult straight = replay(h, load_automaton(h, edited, "edited"), 20, o.config["volley"], replay_seed(o.config));
+  EXPECT_EQ(straight.undecided, 0u);
+  EXPECT_EQ(straight.controller.option_share.at("merge_left"), 0.0);
+  EXPECT_EQ(straight.controller.option_share.at("merge_right"), 0.0);
+  EXPECT_GT(straight.controller.option_share.at("accelerate"), 0.0);
   fs::remove_all(o.out_dir);
 }
