@@ -27,7 +27,8 @@ namespace hilorl {
 
 // A conjunction of literals over input predicates (the focused predicates and their values) and,
 // where the environment declares initiation sets, over the options that could not start: the
-// decision was taken among the others.
+// decision was taken among the others. Synthesis writes exact valuations; an edited file may say
+// less, or that an option must be able to start.
 struct Condition {
   std::vector<uint32_t> predicates;
   std::vector<uint8_t> values;
@@ -74,8 +75,8 @@ struct Automaton {
   // transitions[state][option] = (target, count), target -1 = none.
   std::vector<std::vector<std::pair<int32_t, uint64_t>>> transitions;
   Dfa dfa() const;
-  // The option taken most often out of `state` (-1 if none).
-  // The state's most frequent outgoing option, among the available ones when `available` is given.
+  // The state's most frequent outgoing option (-1 if none), among the available ones when
+  // `available` is given (a state no decision reached takes it as its default).
   int32_t best_option(uint32_t state, const uint32_t* available = nullptr) const;
 };
 
