@@ -1,9 +1,11 @@
 // The decision-list learner on decisions with a known answer: a masked argmax over a priority
-// that depends on the predicates (what the evaluated planner computes), caps, ties and order.
+// that depends on the predicates (what the evaluated planner computes), caps, ties and order;
+// and the lists' figure.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 
+#include "hilorl/core/automaton.hpp"
 #include "hilorl/core/decision_list.hpp"
 #include "hilorl/core/rng.hpp"
 
@@ -132,4 +134,30 @@ TEST(DecisionList, ARuleAppliesOnlyWhenItsOptionMayStart) {
   EXPECT_EQ(d.decide(p.data(), std::vector<uint8_t>{1, 1, 1}.data()), 0);
   EXPECT_EQ(d.decide(p.data(), std::vector<uint8_t>{1, 1, 0}.data()), 1);  // the default
   EXPECT_EQ(d.decide(p.data(), std::vector<uint8_t>{0, 1, 0}.data()), DecisionList::kNoRule);
+}
+
+// The figure: labels wrapped to a fixed width however long the guard, a one-state automaton
+// drawn as its decision list (its conditions say nothing: it is never left), parallel edges as one.
+TEST(AutomatonDot, LabelsWrapAndOneStateIsItsDecisionList) {
+  std::string longest;
+  for (int i = 0; i < 30; ++i) longest += "NOT predicate_" + std::to_string(i) + " in [0, 1) AND ";
+  longest += "merge_left may start";
+  const nlohmann::json one = {
+      {"initial", 0},
+      {"states", {{{"id", 0}, {"initial", true}, {"conditions", {{{"text", "a condition never shown"}}}},
+                   {"decision_list", {{"rules", {{{"option", "merge_left"}, {"text", longest}}}}, {"default", {{"option", "accelerate"}}}}}}}},
+      {"transitions", {{{"from", 0}, {"option", "accelerate"}, {"to", 0}, {"count", 5}},
+                       {{"from", 0}, {"option", "merge_left"}, {"to", 0}, {"count", 2}}}}};
+  const std::string dot = automaton_dot(one, "t");
+  const size_t start = dot.find("q0 [label=\""), end = dot.find("\"", start + 11);
+  ASSERT_NE(start, std::string::npos);
+  const std::string label = dot.substr(start + 11, end - start - 11);
+  size_t lines = 0;
+  for (size_t p = 0, q; (q = label.find("\\l", p)) != std::string::npos; p = q + 2, ++lines)
+    EXPECT_LE(q - p, 48u) << label.substr(p, q - p);
+  EXPECT_GT(lines, 10u);  // the long guard, over many short lines
+  EXPECT_EQ(dot.find("a condition never shown"), std::string::npos);
+  EXPECT_NE(dot.find("ELSE accelerate"), std::string::npos);
+  EXPECT_NE(dot.find("shape=box"), std::string::npos);
+  EXPECT_NE(dot.find("q0 -> q0 [label=\"accelerate (5)\\nmerge_left (2)\"]"), std::string::npos) << dot;
 }
