@@ -21,8 +21,8 @@ void print_replay(const ReplayResult& r) {
 }
 
 void print_automaton(const AutomatonSummary& a) {
-  std::printf("automaton: %u state%s (unminimised %u) from %u traces, %u accepted; %u decision rules\n", a.states,
-              a.states == 1 ? "" : "s", a.unminimised_states, a.traces, a.successes, a.rules);
+  std::printf("automaton: %u state%s (unminimised %u) from %u traces, %u accepted; %u decision rule%s\n", a.states,
+              a.states == 1 ? "" : "s", a.unminimised_states, a.traces, a.successes, a.rules, a.rules == 1 ? "" : "s");
   print_replay(a.replay);
   for (const auto& f : a.files) std::printf("  %s\n", f.c_str());
 }
