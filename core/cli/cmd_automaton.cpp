@@ -39,13 +39,20 @@ void add_automaton(CLI::App& app, Context& ctx) {
   cmd->add_option("--traces", *traces, "Traces to record (default: the run config's automaton.traces)");
   cmd->add_option("--replay", *replay_eps,
                   "Held-out episodes of automaton replay against the planner (default: automaton.replay_episodes)");
+  auto max_rules = std::make_shared<uint32_t>(0), max_literals = std::make_shared<uint32_t>(0);
+  cmd->add_option("--max-rules", *max_rules, "Rules per state's decision list before its default (default: automaton.max_rules)");
+  cmd->add_option("--max-literals", *max_literals, "Literals per rule's guard (default: automaton.max_literals)");
   cmd->add_option("--out", *out, "Output folder (default RUN/automaton)");
-  cmd->callback([&ctx, run_dir, out, traces, replay_eps] {
+  cmd->callback([&ctx, run_dir, out, traces, replay_eps, max_rules, max_literals] {
     auto t = Trainer::open_run(ctx.registry(), *run_dir, 1);
-    const auto& ac = t->config()["automaton"];
+    // The caps only shape the explanation, so a finished run may be explained under others.
+    nlohmann::json cfg = t->config();
+    if (*max_rules) cfg["automaton"]["max_rules"] = *max_rules;
+    if (*max_literals) cfg["automaton"]["max_literals"] = *max_literals;
+    const auto& ac = cfg["automaton"];
     uint32_t n = *traces ? *traces : ac["traces"].get<uint32_t>();
     uint32_t m = *replay_eps ? *replay_eps : ac["replay_episodes"].get<uint32_t>();
-    print_automaton(synthesise_and_write(t->hierarchy(), t->config(), n, m, out->empty() ? *run_dir + "/automaton" : *out));
+    print_automaton(synthesise_and_write(t->hierarchy(), cfg, n, m, out->empty() ? *run_dir + "/automaton" : *out));
   });
 }
 
