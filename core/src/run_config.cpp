@@ -49,7 +49,7 @@ const json& run_defaults() {
       "ratio": "common_noise"
     },
     "eval": {"episodes": 100},
-    "automaton": {"traces": 2000, "replay_episodes": 100}
+    "automaton": {"traces": 2000, "replay_episodes": 500, "max_rules": 12, "max_literals": 4}
   })");
   return d;
 }
