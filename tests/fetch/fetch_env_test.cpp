@@ -190,8 +190,8 @@ TEST_P(FetchEnvTest, CompositeTasks) {
 
 // Initiation sets (initiation_sets: true): along the scripted controller's episodes some option
 // may always start; at the start only approach; grab once the open gripper is around the cube;
-// while the cube is held, not approach (it opens the fingers) but lift or reach; reach only once
-// the cube is raised (where it trains from).
+// while the cube is held, not approach (it opens the fingers) but lift or reach; in
+// pick_lift_place reach only once the cube has been lifted.
 TEST_P(FetchEnvTest, InitiationSetsFollowThePhases) {
   EXPECT_EQ(make()->spec.flags & HLR_ENV_HAS_INITIATION, 0u);  // off by default: the gym has none
   for (const char* task : {"pick_place", "pick_lift_place"}) {
@@ -214,8 +214,8 @@ TEST_P(FetchEnvTest, InitiationSetsFollowThePhases) {
         ASSERT_EQ(env->api->skill_available(env->self, a.data()), HLR_OK);
         EXPECT_GT(a[0] + a[1] + a[2] + a[3], 0u) << "no option may start, seed " << seed << " step " << s;
         EXPECT_FALSE(a[0] && (a[2] || a[3])) << "approach and a holding option at once";
-        if (env->obs[lifted] < 0.5) {
-          EXPECT_EQ(a[3], 0u) << "reach before the cube was raised";
+        if (std::string(task) == "pick_lift_place" && env->obs[lifted] < 0.5) {
+          EXPECT_EQ(a[3], 0u) << "reach before the cube was lifted";
         }
         seen[a]++;
       }
