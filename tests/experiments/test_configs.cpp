@@ -29,6 +29,7 @@ struct Row {
   const char* task;    // env.config.task ("" = not a Fetch row)
   const char* reward;  // env.config.reward ("" = the environment's own default)
   uint32_t planner_epochs, planner_episodes, joint_epochs, eval_episodes;
+  bool initiation_sets = false;  // Fetch's env.config.initiation_sets
 };
 
 // The rows of docs/results.md (Tables 1-5 and the overtake automaton).
@@ -39,10 +40,10 @@ const Row kRows[] = {
     {"highway_overtake", "", "env.highway", "", "", 200, 32, 20, 500},
     {"fetch_pick_place", "", "env.fetch_bullet", "pick_place", "sparse", 200, 32, 20, 500},
     {"fetch_pick_place", "env.fetch_ode", "env.fetch_ode", "pick_place", "sparse", 200, 32, 20, 500},
-    {"fetch_pick_place_corner", "", "env.fetch_bullet", "pick_place_corner", "sparse", 200, 32, 20, 500},
-    {"fetch_pick_place_corner", "env.fetch_ode", "env.fetch_ode", "pick_place_corner", "sparse", 200, 32, 20, 500},
-    {"fetch_pick_lift_place", "", "env.fetch_bullet", "pick_lift_place", "sparse", 200, 32, 20, 500},
-    {"fetch_pick_lift_place", "env.fetch_ode", "env.fetch_ode", "pick_lift_place", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_place_corner", "", "env.fetch_bullet", "pick_place_corner", "sparse", 200, 32, 20, 500, true},
+    {"fetch_pick_place_corner", "env.fetch_ode", "env.fetch_ode", "pick_place_corner", "sparse", 200, 32, 20, 500, true},
+    {"fetch_pick_lift_place", "", "env.fetch_bullet", "pick_lift_place", "sparse", 200, 32, 20, 500, true},
+    {"fetch_pick_lift_place", "env.fetch_ode", "env.fetch_ode", "pick_lift_place", "sparse", 200, 32, 20, 500, true},
     {"fetch_pick_place_progress", "", "env.fetch_bullet", "pick_place", "progress", 200, 32, 20, 500},
     {"fetch_pick_place_progress", "env.fetch_ode", "env.fetch_ode", "pick_place", "progress", 200, 32, 20, 500},
     {"fetch_pick_place_expert", "", "env.fetch_bullet", "pick_place", "sparse", 200, 32, 20, 500},
@@ -62,6 +63,7 @@ TEST(Experiments, EachResolvesToTheConfigItsRowReports) {
     }
     if (*r.reward) {
       EXPECT_EQ(c["env"]["config"]["reward"], r.reward) << where;
+      EXPECT_EQ(c["env"]["config"].value("initiation_sets", false), r.initiation_sets) << where;
     }
     EXPECT_EQ(c["planner_training"]["epochs"], r.planner_epochs) << where;
     EXPECT_EQ(c["planner_training"]["episodes"], r.planner_episodes) << where;
