@@ -210,9 +210,9 @@ void FetchTask::start(uint32_t mode, uint64_t seed) {
     // The grab start is as far off centre as approach hands over; the grasped starts of lift
     // and reach close on a nearly centred cube, as a finished grab leaves it. Chained starts
     // cover all that approach's done test admits (1.5 cm off in x and y, 8 mm in z).
-    const bool chained = cfg_.chained_skill_starts;
-    const double off = mode == 1 + kGrab ? (chained ? 0.015 : 0.01) : 0.004;
-    const double z_lo = mode == 1 + kGrab && chained ? -0.008 : 0.0, z_hi = mode == 1 + kGrab && chained ? 0.008 : 0.6 * off;
+    const bool chained = cfg_.chained_skill_starts, grab = mode == 1 + kGrab;
+    const double off = grab ? (chained ? 0.015 : 0.01) : 0.004;
+    const double z_lo = grab && chained ? -0.008 : 0.0, z_hi = grab && chained ? 0.008 : 0.6 * off;
     Vec3 g{cube.x + rng.uniform(-off, off), cube.y + rng.uniform(-off, off), cube.z + rng.uniform(z_lo, z_hi)};
     build(g, scene::kFingerTravel, cube);
     if (mode >= 1 + kLift) {
@@ -221,8 +221,9 @@ void FetchTask::start(uint32_t mode, uint64_t seed) {
     }
     // Reach starts raised (after lift); chained, for pick_place also from the table half of the
     // time: a grasped cube is where the planner hands over to it there, lifting on the way.
-    const bool from_table = chained && cfg_.kind == TaskKind::PickPlace && rng.uniform(0.0, 1.0) < 0.5;
-    if (mode == 1 + kReach && !from_table) {
+    const bool reach = mode == 1 + kReach;
+    const bool from_table = reach && chained && cfg_.kind == TaskKind::PickPlace && rng.uniform(0.0, 1.0) < 0.5;
+    if (reach && !from_table) {
       const double z_target = cfg_.lift_height + kLiftMargin + rng.uniform(0.01, 0.08);
       for (int i = 0; i < 15; ++i) {
         double a[4] = {0, 0, clampd(10 * (z_target - phys_->body(kCube).pos.z), -1, 1), -1};
