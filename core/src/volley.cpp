@@ -90,6 +90,10 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
       ++ep.option_steps[v.option];
       ep.ret += r.reward;
       done = r.terminated || r.truncated;
+      // The option's own skill: its shaped reward (joint training) and its done (termination).
+      double shaped = 0;
+      uint32_t skill_done = 0;
+      if ((joint && p.skill_reward) || p.ends_at_done) w.env->skill_status(v.option, &shaped, &skill_done);
       if (joint) {
         // Eq. (4): reward the option for reaching a state where the planner moves on and the
         // value has risen (its sub-task is done).
@@ -97,23 +101,12 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
         w.env->skill_available(available.data());
         uint32_t next_choice = choose(next_preds.data(), nullptr);
         double R = r.reward + (next_choice != v.option && w_next > w_prev ? p.alpha : 0.0);
-        if (p.skill_reward) {
-          // Keep the option's own sub-task objective under the fine-tuning signal.
-          double shaped = 0;
-          uint32_t skill_done = 0;
-          w.env->skill_status(v.option, &shaped, &skill_done);
-          R += shaped;
-        }
+        if (p.skill_reward) R += shaped;  // keep the option's own sub-task objective under the fine-tuning signal
         option.observe(obs.data(), act.data(), R, next.data(), r.terminated != 0);
         w_prev = w_next;
       }
       if (done) ep.terminated = r.terminated;
-      if (p.ends_at_done && !done) {
-        double shaped = 0;
-        uint32_t skill_done = 0;
-        w.env->skill_status(v.option, &shaped, &skill_done);
-        option_done = skill_done != 0;  // the option terminates; the planner decides again
-      }
+      option_done = p.ends_at_done && skill_done;  // the option terminates; the planner decides again
       std::swap(obs, next);
       std::swap(preds, next_preds);
     }

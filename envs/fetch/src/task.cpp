@@ -427,23 +427,18 @@ bool FetchTask::holding() const {
          std::abs(cube.pos.z - g.z) < half_;
 }
 
-bool FetchTask::skill_available(uint32_t skill) const {
+void FetchTask::skill_available(bool out[kSkillCount]) const {
   const BodyState cube = phys_->body(kCube);
   const Vec3 g = grip();
   const bool held = holding();
-  switch (skill) {
-    case kApproach:  // re-approaching opens the fingers: not while holding
-      return !held;
-    case kGrab:  // the open gripper around the cube (approach's done test, with some slack)
-      return !held && finger(0) >= half_ + kOpenMargin && finger(1) >= half_ + kOpenMargin &&
-             std::abs(cube.pos.x - g.x) < 0.02 && std::abs(cube.pos.y - g.y) < 0.02 && std::abs(cube.pos.z - g.z) < 0.015;
-    case kLift:
-      return held && cube.pos.z < cfg_.lift_height + kLiftMargin;
-    case kReach:  // the composite tasks carry only a cube that has been lifted
-      return held && (cfg_.kind == TaskKind::PickPlace || was_lifted_);
-    default:
-      return false;
-  }
+  // Re-approaching opens the fingers: not while holding.
+  out[kApproach] = !held;
+  // The open gripper around the cube (approach's done test, with some slack).
+  out[kGrab] = !held && finger(0) >= half_ + kOpenMargin && finger(1) >= half_ + kOpenMargin &&
+               std::abs(cube.pos.x - g.x) < 0.02 && std::abs(cube.pos.y - g.y) < 0.02 && std::abs(cube.pos.z - g.z) < 0.015;
+  out[kLift] = held && cube.pos.z < cfg_.lift_height + kLiftMargin;
+  // The composite tasks carry only a cube that has been lifted.
+  out[kReach] = held && (cfg_.kind == TaskKind::PickPlace || was_lifted_);
 }
 
 bool FetchTask::skill_done(uint32_t skill) const {

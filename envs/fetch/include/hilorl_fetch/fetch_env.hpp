@@ -24,9 +24,7 @@ class FetchEnv : public sdk::Env {
   void skill_status(uint32_t skill, double* reward, uint32_t* done) const override {
     task_.skill_status(skill, reward, done);
   }
-  void skill_available(bool* out) const override {
-    for (uint32_t k = 0; k < kSkillCount; ++k) out[k] = task_.skill_available(k);
-  }
+  void skill_available(bool* out) const override { task_.skill_available(out); }
   std::vector<uint8_t> save_state() const override { return task_.save(); }
   void restore_state(const uint8_t* data, uint64_t size) override { task_.restore(data, size); }
   std::string render_svg() const override { return task_.render_svg(); }

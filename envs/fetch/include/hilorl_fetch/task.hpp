@@ -97,9 +97,9 @@ class FetchTask {
   // Whether the start state of `skill` holds now (tests and the skill samplers use it).
   bool skill_precondition(uint32_t skill) const;
   bool skill_done(uint32_t skill) const;
-  // The initiation set of `skill` (the options framework's I): whether the option may start now.
+  // The initiation sets (the options framework's I): out[k] = whether skill k may start now.
   // Looser than skill_precondition (a start state to train from), and covering every state.
-  bool skill_available(uint32_t skill) const;
+  void skill_available(bool out[kSkillCount]) const;
   // The fingers closed on the cube between them: a geometric test that, unlike grasped()'s
   // contacts, does not flicker while the cube is squeezed.
   bool holding() const;
