@@ -1,6 +1,7 @@
 // libhilorl.so: the C embedding API over the core. Exceptions stop here.
 #include "hilorl/hilorl.h"
 
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -13,7 +14,7 @@
 
 struct hilorl_runtime {
   hilorl::Registry registry;
-  std::string error;
+  mutable std::string error;  // set by the const queries too
   std::vector<std::string> plugin_versions;
 };
 
@@ -31,19 +32,36 @@ struct hilorl_trainer {
 
 namespace {
 
-// Run fn; on an exception store its message in `error` and return a status.
+// Run fn; on an exception store its message in `error` and return the status it carries.
 template <class F>
 hlr_status guarded(std::string& error, F&& fn) {
   try {
     fn();
     error.clear();
     return HLR_OK;
+  } catch (const hilorl::Error& e) {
+    error = e.what();
+    return e.status;
+  } catch (const std::bad_alloc&) {
+    error = "out of memory";
   } catch (const std::exception& e) {
     error = e.what();
   } catch (...) {
     error = "unknown error";
   }
   return HLR_ERR_INTERNAL;
+}
+
+// A NULL argument: the message names the function and the argument.
+hlr_status null_argument(std::string& error, const char* function, const char* argument) {
+  error = std::string(function) + ": " + argument + " is NULL";
+  return HLR_ERR_INVALID_ARGUMENT;
+}
+
+std::string hex(uint32_t v) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%x", v);
+  return buf;
 }
 
 }  // namespace
@@ -67,10 +85,7 @@ const char* hilorl_runtime_last_error(const hilorl_runtime* rt) { return rt ? rt
 
 hlr_status hilorl_runtime_load_plugin(hilorl_runtime* rt, const char* path) {
   if (!rt) return HLR_ERR_INVALID_ARGUMENT;
-  if (!path) {
-    rt->error = "load_plugin: path is NULL";
-    return HLR_ERR_INVALID_ARGUMENT;
-  }
+  if (!path) return null_argument(rt->error, "hilorl_runtime_load_plugin", "path");
   return guarded(rt->error, [&] { rt->registry.load_path(path); });
 }
 
@@ -79,14 +94,40 @@ hlr_status hilorl_runtime_load_search_path(hilorl_runtime* rt) {
   return guarded(rt->error, [&] { rt->registry.load_search_path(); });
 }
 
+uint32_t hilorl_runtime_skipped_count(const hilorl_runtime* rt) {
+  return rt ? static_cast<uint32_t>(rt->registry.skipped().size()) : 0;
+}
+
+hlr_status hilorl_runtime_skipped(const hilorl_runtime* rt, uint32_t index, const char** path, const char** reason) {
+  if (!rt) return HLR_ERR_INVALID_ARGUMENT;
+  if (!path) return null_argument(rt->error, "hilorl_runtime_skipped", "path");
+  if (!reason) return null_argument(rt->error, "hilorl_runtime_skipped", "reason");
+  const auto& s = rt->registry.skipped();
+  if (index >= s.size()) {
+    rt->error = "hilorl_runtime_skipped: index " + std::to_string(index) + " is out of range (" + std::to_string(s.size()) +
+                " skipped)";
+    return HLR_ERR_INVALID_ARGUMENT;
+  }
+  *path = s[index].path.c_str();
+  *reason = s[index].reason.c_str();
+  return HLR_OK;
+}
+
+void hilorl_set_output_checks(uint32_t on) { hilorl::set_output_checks(on != 0); }
+
 uint32_t hilorl_runtime_component_count(const hilorl_runtime* rt) {
   return rt ? static_cast<uint32_t>(rt->registry.components().size()) : 0;
 }
 
 hlr_status hilorl_runtime_component(const hilorl_runtime* rt, uint32_t index, hilorl_component_info* out) {
-  if (!rt || !out) return HLR_ERR_INVALID_ARGUMENT;
+  if (!rt) return HLR_ERR_INVALID_ARGUMENT;
+  if (!out) return null_argument(rt->error, "hilorl_runtime_component", "out");
   const auto& cs = rt->registry.components();
-  if (index >= cs.size()) return HLR_ERR_INVALID_ARGUMENT;
+  if (index >= cs.size()) {
+    rt->error = "hilorl_runtime_component: index " + std::to_string(index) + " is out of range (" +
+                std::to_string(cs.size()) + " components loaded)";
+    return HLR_ERR_INVALID_ARGUMENT;
+  }
   const auto& c = cs[index];
   hilorl_component_info info{sizeof(hilorl_component_info), c.component->kind, c.component->id,
                              c.component->description ? c.component->description : "",
@@ -101,7 +142,7 @@ hilorl_env* hilorl_env_create(hilorl_runtime* rt, const char* id, const char* co
   if (!rt) return nullptr;
   hilorl_env* out = nullptr;
   guarded(rt->error, [&] {
-    if (!id) throw hilorl::Error("env_create: id is NULL");
+    if (!id) throw hilorl::Error("hilorl_env_create: id is NULL");
     auto h = std::make_unique<hilorl_env>();
     h->env = std::make_unique<hilorl::Environment>(rt->registry.get(id, HLR_KIND_ENV), config_json ? config_json : "",
                                                    rt->registry.host());
@@ -117,13 +158,16 @@ uint32_t hilorl_env_observation_dim(const hilorl_env* env) { return env ? env->e
 uint32_t hilorl_env_action_dim(const hilorl_env* env) { return env ? env->env->act_dim() : 0; }
 
 hlr_status hilorl_env_reset(hilorl_env* env, uint64_t seed, double* obs) {
-  if (!env || !obs) return HLR_ERR_INVALID_ARGUMENT;
+  if (!env) return HLR_ERR_INVALID_ARGUMENT;
+  if (!obs) return null_argument(env->error, "hilorl_env_reset", "obs");
   return guarded(env->error, [&] { env->env->reset(seed, obs); });
 }
 
 hlr_status hilorl_env_step(hilorl_env* env, const double* action, double* obs, double* reward, uint32_t* terminated,
                            uint32_t* truncated) {
-  if (!env || !action || !obs) return HLR_ERR_INVALID_ARGUMENT;
+  if (!env) return HLR_ERR_INVALID_ARGUMENT;
+  if (!action) return null_argument(env->error, "hilorl_env_step", "action");
+  if (!obs) return null_argument(env->error, "hilorl_env_step", "obs");
   return guarded(env->error, [&] {
     hlr_step_result r = env->env->step(action, obs);
     if (reward) *reward = r.reward;
@@ -133,7 +177,8 @@ hlr_status hilorl_env_step(hilorl_env* env, const double* action, double* obs, d
 }
 
 hlr_status hilorl_env_metrics(hilorl_env* env, double* out) {
-  if (!env || !out) return HLR_ERR_INVALID_ARGUMENT;
+  if (!env) return HLR_ERR_INVALID_ARGUMENT;
+  if (!out) return null_argument(env->error, "hilorl_env_metrics", "out");
   return guarded(env->error, [&] { env->env->metrics(out); });
 }
 
@@ -142,7 +187,11 @@ hilorl_trainer* hilorl_trainer_create(hilorl_runtime* rt, const char* env_id, co
   if (!rt) return nullptr;
   hilorl_trainer* out = nullptr;
   guarded(rt->error, [&] {
-    if (!out_dir || !*out_dir) throw hilorl::Error("trainer_create: out_dir is empty");
+    if (!out_dir || !*out_dir) throw hilorl::Error("hilorl_trainer_create: out_dir is NULL or empty");
+    constexpr uint32_t known = HILORL_TRAIN_NO_JOINT | HILORL_TRAIN_FLAT | HILORL_TRAIN_RESUME;
+    if (flags & ~known)
+      throw hilorl::Error("hilorl_trainer_create: unknown flag bits 0x" + hex(flags & ~known) +
+                          " (known: HILORL_TRAIN_NO_JOINT, HILORL_TRAIN_FLAT, HILORL_TRAIN_RESUME)");
     auto h = std::make_unique<hilorl_trainer>();
     hilorl::TrainOptions o;
     o.config = hilorl::resolve_run_config(env_id ? env_id : "", config_json ? config_json : "", {});
@@ -166,7 +215,7 @@ hilorl_trainer* hilorl_trainer_open(hilorl_runtime* rt, const char* run_dir) {
   if (!rt) return nullptr;
   hilorl_trainer* out = nullptr;
   guarded(rt->error, [&] {
-    if (!run_dir) throw hilorl::Error("trainer_open: run_dir is NULL");
+    if (!run_dir) throw hilorl::Error("hilorl_trainer_open: run_dir is NULL");
     auto h = std::make_unique<hilorl_trainer>();
     h->trainer = hilorl::Trainer::open_run(rt->registry, run_dir, 0);
     out = h.release();

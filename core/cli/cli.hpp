@@ -18,11 +18,17 @@ struct Context {
   std::vector<std::string> plugin_paths;  // --plugin, in addition to the search path
   bool no_search_path = false;
   std::string log_level = "warning";
+  double call_timeout = 600;  // seconds one plugin call may run (0: no limit)
+  bool no_output_checks = false;
+  // Applies the options above, then loads the plugins (once).
   Registry& registry();
 
  private:
   std::unique_ptr<Registry> registry_;
 };
+
+// A whole-number option that must be at least `least`: "--episodes: must be a whole number >= 1, got 0".
+CLI::Validator at_least(long long least);
 
 // A JSON object given inline or as a file name. `what` names the option in errors.
 std::string json_arg(const std::string& value, const std::string& what);
@@ -34,8 +40,9 @@ struct TrainSetup {
   TrainOptions options(const std::string& from_run = "") const;
   std::string config_file, env, out;
   std::vector<std::string> sets;
-  int64_t seed = -1;
-  int workers = 0;
+  uint64_t seed = 0;
+  uint32_t workers = 1;
+  CLI::Option *seed_opt = nullptr, *workers_opt = nullptr;  // given or not (no value stands for "unset")
   bool resume = false;
 };
 // Run the stages with progress on stderr; Ctrl-C stops cleanly (exit 130) keeping the checkpoint.

@@ -36,12 +36,14 @@ void add_automaton(CLI::App& app, Context& ctx) {
   auto traces = std::make_shared<uint32_t>(0);
   auto replay_eps = std::make_shared<uint32_t>(0);
   cmd->add_option("--run", *run_dir, "Run directory")->required();
-  cmd->add_option("--traces", *traces, "Traces to record (default: the run config's automaton.traces)");
+  cmd->add_option("--traces", *traces, "Traces to record (default: the run config's automaton.traces)")->check(at_least(1));
   cmd->add_option("--replay", *replay_eps,
-                  "Held-out episodes of automaton replay against the planner (default: automaton.replay_episodes)");
+                  "Held-out episodes of automaton replay against the planner (default: automaton.replay_episodes)")
+      ->check(at_least(1));
   auto max_rules = std::make_shared<uint32_t>(0), max_literals = std::make_shared<uint32_t>(0);
-  cmd->add_option("--max-rules", *max_rules, "Rules per state's decision list before its default (default: automaton.max_rules)");
-  cmd->add_option("--max-literals", *max_literals, "Literals per rule's guard (default: automaton.max_literals)");
+  cmd->add_option("--max-rules", *max_rules, "Rules per state's decision list before its default (default: automaton.max_rules)")
+      ->check(at_least(1));
+  cmd->add_option("--max-literals", *max_literals, "Literals per rule's guard (default: automaton.max_literals)")->check(at_least(1));
   cmd->add_option("--out", *out, "Output folder (default RUN/automaton)");
   cmd->callback([&ctx, run_dir, out, traces, replay_eps, max_rules, max_literals] {
     auto t = Trainer::open_run(ctx.registry(), *run_dir, 1);

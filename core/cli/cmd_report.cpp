@@ -1,5 +1,6 @@
 // report: the run report, one self-contained HTML page (DIR/report.html).
 #include <cstdio>
+#include <filesystem>
 
 #include "cli.hpp"
 #include "hilorl/core/report.hpp"
@@ -38,6 +39,9 @@ void add_report(CLI::App& app, Context& ctx) {
   cmd->add_option("--frames", *frames, "Environment frames of one evaluation episode (0 = none; needs the checkpoint)")
       ->capture_default_str();
   cmd->callback([&ctx, run_dir, frames] {
+    // Every run directory has its config.json from its first step on; anything else is a mistake.
+    if (!std::filesystem::is_regular_file(*run_dir + "/config.json"))
+      throw Error("--run: " + *run_dir + " is not a run directory (it has no config.json)");
     std::unique_ptr<Trainer> t;
     if (*frames > 0) {
       try {

@@ -36,8 +36,8 @@ void add_rollout(CLI::App& app, Context& ctx) {
   cmd->add_option("--policy", o->policy, "random, zero, or a policy component id (untrained, deterministic)")
       ->capture_default_str();
   cmd->add_option("--policy-config", *pol_cfg, "Policy config: a JSON object or a JSON file");
-  cmd->add_option("--episodes", o->episodes, "Number of episodes")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", o->seed, "Seed")->capture_default_str();
+  cmd->add_option("--episodes", o->episodes, "Number of episodes")->capture_default_str()->check(at_least(1));
+  cmd->add_option("--seed", o->seed, "Seed")->capture_default_str()->check(at_least(0));
   cmd->add_flag("--json", *json, "Print JSON: episodes, mean_return, mean_length, metrics, steps_per_second");
   cmd->callback([&ctx, o, json, env_cfg, pol_cfg] {
     if (!env_cfg->empty()) o->env_config = json_arg(*env_cfg, "--env-config");

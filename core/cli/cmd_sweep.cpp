@@ -11,7 +11,8 @@ void add_sweep(CLI::App& app, Context& ctx) {
                                           "OUT/sS, continued if it has a checkpoint) and report the metrics across seeds");
   auto setup = std::make_shared<TrainSetup>(cmd);
   // The seeds are --seeds; a run with a checkpoint always continues.
-  cmd->remove_option(cmd->get_option("--seed"));
+  cmd->remove_option(setup->seed_opt);
+  setup->seed_opt = nullptr;
   cmd->remove_option(cmd->get_option("--resume"));
   cmd->get_option("--out")->description("The sweep's folder (default runs/<env>-sweep)");
   auto seeds = std::make_shared<std::string>("0-4");
@@ -19,7 +20,9 @@ void add_sweep(CLI::App& app, Context& ctx) {
   auto no_joint = std::make_shared<bool>(false), flat = std::make_shared<bool>(false), json = std::make_shared<bool>(false);
   auto pool = std::make_shared<std::string>();
   cmd->add_option("--seeds", *seeds, "Seeds: a range and / or a list, e.g. 0-9 or 0,3,7")->capture_default_str();
-  cmd->add_option("--jobs", *jobs, "Runs at once, one thread each (results do not depend on it)")->capture_default_str();
+  cmd->add_option("--jobs", *jobs, "Runs at once, one thread each (results do not depend on it)")
+      ->capture_default_str()
+      ->check(at_least(1));
   cmd->add_flag("--no-joint", *no_joint, "Stop each run after planner training (HiLoRL*)");
   cmd->add_flag("--flat", *flat, "The flat baseline instead of the hierarchy");
   cmd->add_option("--pool", *pool, "Pre-trained options per run: DIR/pretrained, {seed} in DIR replaced by the run's seed");

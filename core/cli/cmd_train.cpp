@@ -73,15 +73,15 @@ TrainSetup::TrainSetup(CLI::App* cmd) {
   cmd->add_option("--env", env, "Environment id; selects its embedded preset");
   cmd->add_option("--set", sets, "Override a config key: key.path=value (repeatable)");
   cmd->add_option("--out", out, "Run directory (default runs/<env>-s<seed>)");
-  cmd->add_option("--seed", seed, "Seed (overrides the config's)");
-  cmd->add_option("--workers", workers, "Rollout worker threads (results do not depend on it)");
+  seed_opt = cmd->add_option("--seed", seed, "Seed (overrides the config's)")->check(at_least(0));
+  workers_opt = cmd->add_option("--workers", workers, "Rollout worker threads (results do not depend on it)")->check(at_least(1));
   cmd->add_flag("--resume", resume, "Continue from the run directory's checkpoint");
 }
 
 TrainOptions TrainSetup::options(const std::string& from_run) const {
   std::vector<std::string> s = sets;
-  if (seed >= 0) s.push_back("seed=" + std::to_string(seed));
-  if (workers > 0) s.push_back("workers=" + std::to_string(workers));
+  if (seed_opt && seed_opt->count()) s.push_back("seed=" + std::to_string(seed));
+  if (workers_opt->count()) s.push_back("workers=" + std::to_string(workers));
   TrainOptions o;
   const std::string file = config_file.empty() ? "" : read_text(config_file, "--config");
   if (from_run.empty()) {
@@ -181,8 +181,8 @@ void add_train(CLI::App& app, Context& ctx) {
                  "the planner, on the automaton replay's held-out episodes (default: automaton.replay_episodes of "
                  "them), and compare with the planner on the same episodes")
       ->excludes("--option");
-  ev->add_option("--episodes", *episodes, "Episodes")->capture_default_str();
-  ev->add_option("--workers", *ev_workers, "Rollout worker threads");
+  ev->add_option("--episodes", *episodes, "Episodes")->capture_default_str()->check(at_least(1));
+  ev->add_option("--workers", *ev_workers, "Rollout worker threads (default: the run's)")->check(at_least(1));
   ev->add_flag("--json", *ev_json,
               "Print JSON (episodes, mean_return, mean_length, metrics with 95 % intervals, option_share, terminated_in; "
               "with --automaton: replay.json's, the automaton's and the planner's evaluations and their agreement)");

@@ -6,6 +6,7 @@
 
 #include "cli.hpp"
 #include "hilorl/core/error.hpp"
+#include "hilorl/core/plugin_calls.hpp"
 
 namespace hilorl::cli {
 
@@ -15,11 +16,30 @@ Registry& Context::registry() {
         {"debug", HLR_LOG_DEBUG}, {"info", HLR_LOG_INFO}, {"warning", HLR_LOG_WARN}, {"error", HLR_LOG_ERROR}};
     for (auto [name, level] : levels)
       if (log_level == name) set_log_level(level);
+    set_output_checks(!no_output_checks);
+    start_call_watchdog(call_timeout);
     registry_ = std::make_unique<Registry>();
     for (const auto& p : plugin_paths) registry_->load_path(p);
     if (!no_search_path) registry_->load_search_path();
   }
   return *registry_;
+}
+
+CLI::Validator at_least(long long least) {
+  const std::string want = "must be a whole number >= " + std::to_string(least);
+  return CLI::Validator(
+      [least, want](std::string& s) -> std::string {
+        size_t used = 0;
+        long long v = 0;
+        try {
+          v = std::stoll(s, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != s.size() || v < least) return want + ", got '" + s + "'";
+        return {};
+      },
+      ">=" + std::to_string(least));
 }
 
 std::string json_arg(const std::string& value, const std::string& what) {
@@ -45,6 +65,7 @@ std::string json_arg(const std::string& value, const std::string& what) {
 
 int main(int argc, char** argv) {
   using namespace hilorl::cli;
+  hilorl::install_fatal_signal_report();
   CLI::App app{"hilorl: hierarchical logical reinforcement learning (a logic planner over predicates\n"
                "choosing among learned option policies), with automaton synthesis."};
   app.require_subcommand(1);
@@ -55,6 +76,14 @@ int main(int argc, char** argv) {
                "Do not load plugins from HILORL_PLUGIN_PATH and the default plugin folder");
   app.add_option("--log-level", ctx.log_level, "debug, info, warning or error")
       ->check(CLI::IsMember({"debug", "info", "warning", "error"}));
+  app.add_option("--call-timeout", ctx.call_timeout,
+                 "Stop with a report naming the component and call when one plugin call runs longer than this many "
+                 "seconds (0: no limit)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e9));
+  app.add_flag("--no-output-checks", ctx.no_output_checks,
+               "Do not check what plugins return (finite, in-bounds observations and rewards, predicates in [0, 1], "
+               "finite actions and logits); for benchmarks");
   add_plugins(app, ctx);
   add_rollout(app, ctx);
   add_train(app, ctx);

@@ -216,6 +216,7 @@ uint32_t AutomatonController::decide(const double* preds, const uint32_t* availa
 }
 
 SynthesisResult synthesise(Hierarchy& h, const SynthesisParams& p) {
+  require_at_least(p.traces, 1, "automaton traces");
   SynthesisResult r;
   Worker& w = h.master();
   DecisionListParams lp = p.lists;
@@ -283,6 +284,7 @@ SynthesisResult synthesise(Hierarchy& h, uint32_t traces, uint32_t volley, uint6
 
 ReplayResult replay(Hierarchy& h, const Automaton& a, uint32_t episodes, const VolleyParams& vp, uint64_t seed) {
   if (a.options != h.option_names()) throw Error("replay: the automaton's options are not the run's");
+  require_at_least(episodes, 1, "automaton replay episodes");
   ReplayResult r;
   r.episodes = episodes;
   r.planner = episodes_report(h, run_volley_episodes(h, seed, episodes, VolleyMode::evaluate, vp));

@@ -77,20 +77,20 @@ std::vector<uint8_t> seal_checkpoint(const std::vector<uint8_t>& payload) {
 
 std::vector<uint8_t> open_checkpoint(const std::vector<uint8_t>& file, const std::string& path) {
   if (file.size() < kHeader + kTrailer || std::memcmp(file.data(), kMagic, 8) != 0)
-    throw Error(path + ": not a hilorl checkpoint (bad magic or too short: " + std::to_string(file.size()) + " bytes)");
+    throw Error(path + ": not a hilorl checkpoint (bad magic or too short: " + std::to_string(file.size()) + " bytes)", HLR_ERR_CORRUPT);
   uint32_t version;
   std::memcpy(&version, file.data() + 8, 4);
   if (version != kVersion)
     throw Error(path + ": checkpoint format version " + std::to_string(version) + " is not supported (expected " +
-                std::to_string(kVersion) + ")");
+                std::to_string(kVersion) + ")", HLR_ERR_CORRUPT);
   uint64_t n;
   std::memcpy(&n, file.data() + 12, 8);
   if (n != file.size() - kHeader - kTrailer)
     throw Error(path + ": checkpoint is truncated (header says " + std::to_string(n) + " payload bytes, file has " +
-                std::to_string(file.size() - kHeader - kTrailer) + ")");
+                std::to_string(file.size() - kHeader - kTrailer) + ")", HLR_ERR_CORRUPT);
   uint64_t sum;
   std::memcpy(&sum, file.data() + kHeader + n, 8);
-  if (sum != hilorl::sdk::fnv1a(file.data() + kHeader, n)) throw Error(path + ": checkpoint is corrupted (checksum mismatch)");
+  if (sum != hilorl::sdk::fnv1a(file.data() + kHeader, n)) throw Error(path + ": checkpoint is corrupted (checksum mismatch)", HLR_ERR_CORRUPT);
   return std::vector<uint8_t>(file.begin() + kHeader, file.begin() + kHeader + n);
 }
 

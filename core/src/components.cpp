@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "hilorl/cpp/plugin.hpp"
@@ -26,11 +28,16 @@ Handle<Api>::Handle(const ComponentRecord& rec, const std::string& config_json, 
     : api_(static_cast<const Api*>(rec.component->api)), id_(rec.component->id), library_(rec.library) {
   config_ = resolve_config(*rec.component, config_json);
   char err[2048] = {0};
-  hlr_status st = rec.component->create(config_.c_str(), host, &self_, err, sizeof err);
+  hlr_status st;
+  {
+    PluginCall in(id_.c_str(), "create");
+    st = rec.component->create(config_.c_str(), host, &self_, err, sizeof err);
+  }
   if (st != HLR_OK || !self_) {
     self_ = nullptr;
     throw Error("cannot create '" + id_ + "' (from " + library_->path() + "): " +
-                (err[0] ? err : "create failed with status " + std::to_string(st)));
+                    (err[0] ? err : "create failed with status " + std::to_string(st)),
+                st == HLR_OK ? HLR_ERR_INTERNAL : st);
   }
 }
 
@@ -38,8 +45,28 @@ template <class Api>
 void Handle<Api>::fail(hlr_status st, const char* what) const {
   const char* msg = api_->last_error ? api_->last_error(self_) : nullptr;
   throw Error(id_ + ": " + what + " failed (status " + std::to_string(st) + ")" +
-              (msg && *msg ? std::string(": ") + msg : std::string()));
+                  (msg && *msg ? std::string(": ") + msg : std::string()),
+              st);
 }
+
+template <class Api>
+void Handle<Api>::bad_output(const char* what, const std::string& detail, hlr_status st) const {
+  const CallRecord& r = this_thread_calls();
+  std::string where = r.in_episode ? " (episode seed " + std::to_string(r.episode.load()) + ", step " + std::to_string(r.step.load()) + ")" : "";
+  throw Error(id_ + ": " + what + " returned " + detail + where +
+                  " (the runtime checks plugin outputs; --no-output-checks turns the checks off)",
+              st);
+}
+
+namespace {
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+}  // namespace
 
 template class Handle<hlr_env_api>;
 template class Handle<hlr_predicates_api>;
@@ -49,7 +76,7 @@ template class Handle<hlr_planner_api>;
 Environment::Environment(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host)
     : Handle(rec, config_json, host) {
   spec_.struct_size = sizeof(hlr_env_spec);
-  check(api_->get_spec(self_, &spec_), "get_spec");
+  call("get_spec", [&] { return api_->get_spec(self_, &spec_); });
   if (spec_.observation.dim == 0 || spec_.action.dim == 0)
     throw Error(id_ + ": observation and action spaces must not be empty");
   if (has_initiation()) {
@@ -59,12 +86,58 @@ Environment::Environment(const ComponentRecord& rec, const std::string& config_j
   }
 }
 
+void Environment::check_observation(const char* what, const double* obs) const {
+  if (!output_checks()) return;
+  const hlr_box& b = spec_.observation;
+  for (uint32_t i = 0; i < b.dim; ++i) {
+    const double v = obs[i];
+    if (std::isfinite(v) && v >= b.low[i] && v <= b.high[i]) continue;
+    const std::string name = "observation[" + std::to_string(i) + " (" + b.names[i] + ")] = " + number(v);
+    if (!std::isfinite(v)) bad_output(what, name + ", not a finite number");
+    bad_output(what, name + ", outside its bounds [" + number(b.low[i]) + ", " + number(b.high[i]) + "]", HLR_ERR_INTERNAL);
+  }
+}
+
+void Environment::reset(uint64_t seed, double* obs) {
+  CallRecord& r = this_thread_calls();
+  r.episode.store(seed, std::memory_order_relaxed);
+  r.step.store(0, std::memory_order_relaxed);
+  r.in_episode.store(true, std::memory_order_relaxed);
+  call("reset", [&] { return api_->reset(self_, seed, obs); });
+  check_observation("reset", obs);
+}
+
+void Environment::skill_reset(uint32_t skill, uint64_t seed, double* obs) {
+  CallRecord& r = this_thread_calls();
+  r.episode.store(seed, std::memory_order_relaxed);
+  r.step.store(0, std::memory_order_relaxed);
+  r.in_episode.store(true, std::memory_order_relaxed);
+  call("skill_reset", [&] { return api_->skill_reset(self_, skill, seed, obs); });
+  check_observation("skill_reset", obs);
+}
+
+hlr_step_result Environment::step(const double* action, double* obs) {
+  CallRecord& rec = this_thread_calls();
+  rec.step.fetch_add(1, std::memory_order_relaxed);
+  hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0.0};
+  call("step", [&] { return api_->step(self_, action, obs, &r); });
+  check_observation("step", obs);
+  if (output_checks() && !std::isfinite(r.reward)) bad_output("step", "reward " + number(r.reward) + ", not a finite number");
+  return r;
+}
+
+void Environment::skill_status(uint32_t skill, double* reward, uint32_t* done) {
+  call("skill_status", [&] { return api_->skill_status(self_, skill, reward, done); });
+  if (output_checks() && !std::isfinite(*reward))
+    bad_output("skill_status", "skill " + std::to_string(skill) + " reward " + number(*reward) + ", not a finite number");
+}
+
 void Environment::skill_available(uint32_t* out) {
   if (!has_initiation()) {
     std::fill(out, out + spec_.skill_count, 1u);
     return;
   }
-  check(api_->skill_available(self_, out), "skill_available");
+  call("skill_available", [&] { return api_->skill_available(self_, out); });
   bool any = false;
   for (uint32_t k = 0; k < spec_.skill_count; ++k) {
     if (out[k] > 1) throw Error(id_ + ": skill_available wrote " + std::to_string(out[k]) + " for skill " + std::to_string(k) + " (expected 0 or 1)");
@@ -92,7 +165,7 @@ std::vector<uint8_t> Environment::save_state() const {
 }
 
 void Environment::restore_state(const std::vector<uint8_t>& blob) {
-  check(api_->restore_state(self_, blob.data(), blob.size()), "restore_state");
+  call("restore_state", [&] { return api_->restore_state(self_, blob.data(), blob.size()); });
 }
 
 std::string Environment::render_svg() const {
@@ -104,28 +177,68 @@ std::string Environment::render_svg() const {
 
 PredicateGenerator::PredicateGenerator(const ComponentRecord& rec, const std::string& config_json,
                                        const hlr_host* host, const hlr_box& observation)
-    : Handle(rec, config_json, host) {
-  check(api_->bind(self_, &observation), "bind");
-  count_ = api_->count(self_);
+    : Handle(rec, config_json, host), obs_dim_(observation.dim) {
+  call("bind", [&] { return api_->bind(self_, &observation); });
+  {
+    PluginCall in(id_.c_str(), "count");
+    count_ = api_->count(self_);
+  }
+  // Each predicate's description and sources, once: an index beyond the observation is a bug in
+  // the generator that would otherwise surface as a wrong explanation.
+  for (uint32_t i = 0; i < count_; ++i) {
+    const hlr_predicate_info info = describe(i);
+    if (!info.id || !*info.id) bad_output("describe", "predicate " + std::to_string(i) + " without an id", HLR_ERR_INTERNAL);
+    if (info.source_count && !info.sources)
+      bad_output("describe", "predicate " + std::to_string(i) + " with " + std::to_string(info.source_count) + " sources and a NULL list",
+                 HLR_ERR_INTERNAL);
+    for (uint32_t k = 0; k < info.source_count; ++k)
+      if (info.sources[k] >= obs_dim_)
+        bad_output("describe", "predicate " + std::to_string(i) + " (" + info.id + ") reading observation feature " +
+                                   std::to_string(info.sources[k]) + ", beyond the observation's " + std::to_string(obs_dim_),
+                   HLR_ERR_INTERNAL);
+  }
+}
+
+void PredicateGenerator::evaluate(uint32_t batch, const double* obs, double* out) {
+  call("evaluate", [&] { return api_->evaluate(self_, batch, obs, out); });
+  if (!output_checks()) return;
+  const size_t n = static_cast<size_t>(batch) * count_;
+  for (size_t j = 0; j < n; ++j) {
+    if (out[j] >= 0.0 && out[j] <= 1.0) continue;  // false for NaN too
+    const uint32_t i = static_cast<uint32_t>(j % count_);
+    const hlr_predicate_info info = describe(i);
+    bad_output("evaluate", "predicate " + std::to_string(i) + " (" + info.id + ") = " + number(out[j]) +
+                               (batch > 1 ? " for batch row " + std::to_string(j / count_) : std::string()) +
+                               ", outside [0, 1]",
+               std::isfinite(out[j]) ? HLR_ERR_INTERNAL : HLR_ERR_NUMERIC);
+  }
 }
 
 hlr_predicate_info PredicateGenerator::describe(uint32_t i) const {
   hlr_predicate_info info{};
   info.struct_size = sizeof info;
-  check(api_->describe(self_, i, &info), "describe");
+  call("describe", [&] { return api_->describe(self_, i, &info); });
   return info;
 }
 
 Policy::Policy(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host,
                const hlr_box& observation, const hlr_box& action, uint64_t seed)
-    : Handle(rec, config_json, host) {
-  check(api_->bind(self_, &observation, &action, seed), "bind");
+    : Handle(rec, config_json, host), act_dim_(action.dim) {
+  call("bind", [&] { return api_->bind(self_, &observation, &action, seed); });
+}
+
+void Policy::act(uint32_t batch, const double* obs, bool explore, double* action) {
+  call("act", [&] { return api_->act(self_, batch, obs, explore ? 1u : 0u, action); });
+  if (!output_checks()) return;
+  const size_t n = static_cast<size_t>(batch) * act_dim_;
+  for (size_t j = 0; j < n; ++j)
+    if (!std::isfinite(action[j])) bad_output("act", "action[" + std::to_string(j % act_dim_) + "] = " + number(action[j]) + ", not a finite number");
 }
 
 hlr_policy_stats Policy::update(uint32_t n) {
   hlr_policy_stats s{};
   s.struct_size = sizeof s;
-  check(api_->update(self_, n, &s), "update");
+  call("update", [&] { return api_->update(self_, n, &s); });
   return s;
 }
 
@@ -135,25 +248,34 @@ std::vector<uint8_t> Policy::save(uint32_t flags) const {
   });
 }
 
-void Policy::load(const std::vector<uint8_t>& blob) { check(api_->load(self_, blob.data(), blob.size()), "load"); }
+void Policy::load(const std::vector<uint8_t>& blob) { call("load", [&] { return api_->load(self_, blob.data(), blob.size()); }); }
 
 Planner::Planner(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host,
                  uint32_t inputs, uint32_t options, uint64_t seed)
     : Handle(rec, config_json, host), inputs_(inputs), options_(options) {
-  check(api_->bind(self_, inputs, options, seed), "bind");
+  call("bind", [&] { return api_->bind(self_, inputs, options, seed); });
+}
+
+void Planner::forward(uint32_t batch, const double* preds, bool train, uint64_t noise_seed, double* logits) {
+  call("forward", [&] { return api_->forward(self_, batch, preds, train ? 1u : 0u, noise_seed, logits); });
+  if (!output_checks()) return;
+  const size_t n = static_cast<size_t>(batch) * options_;
+  for (size_t j = 0; j < n; ++j)
+    if (!std::isfinite(logits[j]))
+      bad_output("forward", "logit " + std::to_string(j % options_) + " = " + number(logits[j]) + ", not a finite number");
 }
 
 hlr_planner_params Planner::params() {
   hlr_planner_params p{};
   p.struct_size = sizeof p;
-  check(api_->params(self_, &p), "params");
+  call("params", [&] { return api_->params(self_, &p); });
   return p;
 }
 
 hlr_planner_schedule Planner::schedule(uint32_t event, bool succeeded) {
   hlr_planner_schedule s{};
   s.struct_size = sizeof s;
-  check(api_->schedule(self_, event, succeeded ? 1u : 0u, &s), "schedule");
+  call("schedule", [&] { return api_->schedule(self_, event, succeeded ? 1u : 0u, &s); });
   return s;
 }
 
@@ -165,7 +287,7 @@ PlannerExplanation Planner::explain(uint32_t option) const {
   if (st != HLR_OK && st != HLR_ERR_BUFFER_TOO_SMALL) fail(st, "explain");
   e.indices.resize(count);
   std::vector<char> text(fsize ? fsize : 1);
-  check(api_->explain(self_, option, e.indices.data(), count, &count, text.data(), text.size(), &fsize), "explain");
+  call("explain", [&] { return api_->explain(self_, option, e.indices.data(), count, &count, text.data(), text.size(), &fsize); });
   e.formula = text.data();
   for (uint32_t i : e.indices)
     if (i >= inputs_) throw Error(id_ + ": explain returned input index " + std::to_string(i) + " >= " + std::to_string(inputs_));
@@ -176,6 +298,6 @@ std::vector<uint8_t> Planner::save() const {
   return read_blob("save", [&](uint8_t* b, uint64_t cap, uint64_t* size) { return api_->save(self_, b, cap, size); });
 }
 
-void Planner::load(const std::vector<uint8_t>& blob) { check(api_->load(self_, blob.data(), blob.size()), "load"); }
+void Planner::load(const std::vector<uint8_t>& blob) { call("load", [&] { return api_->load(self_, blob.data(), blob.size()); }); }
 
 }  // namespace hilorl

@@ -131,17 +131,23 @@ void Registry::load_file(const std::string& path) {
   libraries_.push_back(std::move(lib));
 }
 
-void Registry::load_path(const std::string& path) {
+namespace {
+
+// Every *.so in a folder, sorted by name; a file is itself.
+std::vector<std::string> plugin_files(const std::string& path) {
   std::error_code ec;
-  if (fs::is_directory(path, ec)) {
-    std::vector<std::string> files;
-    for (const auto& f : fs::directory_iterator(path, ec))
-      if (f.is_regular_file() && f.path().extension() == ".so") files.push_back(f.path().string());
-    std::sort(files.begin(), files.end());
-    for (const auto& f : files) load_file(f);
-  } else {
-    load_file(path);
-  }
+  if (!fs::is_directory(path, ec)) return {path};
+  std::vector<std::string> files;
+  for (const auto& f : fs::directory_iterator(path, ec))
+    if (f.is_regular_file() && f.path().extension() == ".so") files.push_back(f.path().string());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+}  // namespace
+
+void Registry::load_path(const std::string& path) {
+  for (const auto& f : plugin_files(path)) load_file(f);
 }
 
 std::vector<std::string> Registry::search_path() {
@@ -169,10 +175,25 @@ std::vector<std::string> Registry::search_path() {
   return out;
 }
 
+void Registry::skip(const std::string& path, const std::string& reason) {
+  skipped_.push_back({path, reason});
+  if (host_ && host_->log) host_->log(host_->ctx, HLR_LOG_WARN, "plugins", ("skipped " + path + ": " + reason).c_str());
+}
+
 void Registry::load_search_path() {
-  for (const auto& dir : search_path()) {
+  for (const auto& entry : search_path()) {
     std::error_code ec;
-    if (fs::exists(dir, ec)) load_path(dir);
+    if (!fs::exists(entry, ec)) {
+      skip(entry, "named in HILORL_PLUGIN_PATH but does not exist");
+      continue;
+    }
+    for (const auto& f : plugin_files(entry)) {
+      try {
+        load_file(f);
+      } catch (const Error& e) {
+        skip(f, e.what());
+      }
+    }
   }
 }
 

@@ -1,5 +1,9 @@
 #include "hilorl/core/run_config.hpp"
 
+#include <algorithm>
+#include <limits>
+#include <sstream>
+
 #include "hilorl/core/error.hpp"
 #include "hilorl/cpp/plugin.hpp"
 
@@ -181,9 +185,87 @@ json parse_file(const std::string& file_json) {
   }
 }
 
+// The allowed values of the keys whose kind alone does not say (check_kind has vetted kinds and
+// signs); a value outside is an error naming the key, the value and the range, before any work.
+struct Range {
+  const char* key;  // a path; "*" stands for each element of a list
+  double low, high;
+  bool low_open = false;  // (low, high] instead of [low, high]
+};
+constexpr double kInf = std::numeric_limits<double>::infinity();
+const Range kRanges[] = {
+    {"workers", 1, kInf}, {"volley", 1, kInf},
+    {"pretrain.episode_steps", 1, kInf}, {"pretrain.eval_every", 1, kInf}, {"pretrain.eval_episodes", 1, kInf},
+    {"pretrain.success", 0, kInf}, {"pretrain.updates_per_step", 1, kInf}, {"pretrain.restarts", 1, kInf},
+    {"planner_training.episodes", 1, kInf}, {"joint.episodes", 1, kInf}, {"joint.alpha", 0, kInf},
+    {"planner_training.select.every", 1, kInf}, {"planner_training.select.restarts", 1, kInf},
+    {"joint.select.every", 1, kInf}, {"joint.select.restarts", 1, kInf},
+    {"flat.steps", 1, kInf}, {"flat.eval_every", 1, kInf}, {"flat.updates_per_step", 1, kInf},
+    {"ppo.lr", 0, kInf, true}, {"ppo.critic_lr", 0, kInf, true}, {"ppo.weight_decay", 0, kInf},
+    {"ppo.clip", 0, kInf, true}, {"ppo.value_clip", 0, kInf, true}, {"ppo.epochs", 1, kInf}, {"ppo.minibatch", 1, kInf},
+    {"ppo.gamma", 0, 1}, {"ppo.lambda", 0, 1}, {"ppo.entropy", 0, kInf}, {"ppo.value_coef", 0, kInf},
+    {"ppo.max_grad_norm", 0, kInf}, {"ppo.critic_hidden.*", 1, 65536}, {"ppo.success_threshold", 0, 1},
+    {"eval.episodes", 1, kInf}, {"automaton.traces", 1, kInf}, {"automaton.replay_episodes", 1, kInf},
+    {"automaton.max_rules", 1, kInf}, {"automaton.max_literals", 1, kInf},
+};
+struct Choice {
+  const char* key;
+  std::vector<const char*> values;
+};
+const Choice kChoices[] = {
+    {"joint.option_reward", {"env", "skill+env"}},
+    {"ppo.ratio", {"common_noise", "collected"}},
+};
+
+const json& at_path(const json& cfg, const std::string& path) {
+  const json* j = &cfg;
+  size_t start = 0;
+  while (start < path.size()) {
+    size_t dot = std::min(path.find('.', start), path.size());
+    j = &j->at(path.substr(start, dot - start));
+    start = dot + 1;
+  }
+  return *j;
+}
+
+std::string range_text(const Range& r) {
+  const auto num = [](double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  };
+  if (r.high == kInf) return (r.low_open ? "> " : ">= ") + num(r.low);
+  return std::string(r.low_open ? "(" : "[") + num(r.low) + ", " + num(r.high) + "]";
+}
+
+void check_range(const Range& r, const std::string& key, const json& v) {
+  const double x = v.get<double>();
+  const bool ok = (r.low_open ? x > r.low : x >= r.low) && x <= r.high;
+  if (!ok) throw Error("config key '" + key + "' is " + v.dump() + ", outside its allowed range " + range_text(r));
+}
+
 void check(const json& cfg) {
-  if (cfg["volley"].get<int>() < 1) throw Error("config key 'volley' must be >= 1");
-  if (cfg["workers"].get<int>() < 1) throw Error("config key 'workers' must be >= 1");
+  for (const Range& r : kRanges) {
+    std::string key = r.key;
+    if (key.size() > 2 && key.compare(key.size() - 2, 2, ".*") == 0) {
+      key.resize(key.size() - 2);
+      const json& list = at_path(cfg, key);
+      for (size_t i = 0; i < list.size(); ++i) {
+        if (!list[i].is_number_integer())
+          throw Error("config key '" + key + "[" + std::to_string(i) + "]': expected a whole number, got " + list[i].dump());
+        check_range(r, key + "[" + std::to_string(i) + "]", list[i]);
+      }
+    } else {
+      check_range(r, key, at_path(cfg, key));
+    }
+  }
+  for (const Choice& c : kChoices) {
+    const json& v = at_path(cfg, c.key);
+    if (std::any_of(c.values.begin(), c.values.end(), [&](const char* o) { return v == o; })) continue;
+    std::string list;
+    for (const char* o : c.values) list += std::string(list.empty() ? "" : ", ") + "\"" + o + "\"";
+    throw Error("config key '" + std::string(c.key) + "' is " + v.dump() + ", not one of " + list);
+  }
 }
 
 }  // namespace
@@ -191,7 +273,22 @@ void check(const json& cfg) {
 json complete_run_config(const json& stored, const std::string& where) {
   json cfg = run_defaults();
   merge(cfg, stored, where);
+  try {
+    check(cfg);
+  } catch (const Error& e) {
+    throw Error(where + ": " + e.what());
+  }
   return cfg;
+}
+
+std::string first_difference(const json& was, const json& now) {
+  const json patch = json::diff(was, now);
+  if (patch.empty()) return "no difference";
+  const json::json_pointer ptr(patch[0]["path"].get<std::string>());
+  std::string key = ptr.to_string().substr(1);
+  std::replace(key.begin(), key.end(), '/', '.');
+  const auto value = [&](const json& j) { return j.contains(ptr) ? j[ptr].dump() : std::string("absent"); };
+  return "key '" + key + "' is " + value(was) + ", now " + value(now);
 }
 
 json resolve_run_config_over(const json& base, const std::string& file_json, const std::vector<std::string>& sets) {
@@ -211,9 +308,15 @@ json resolve_run_config(const std::string& env_id, const std::string& file_json,
   for (const auto& s : sets) set_objs.push_back(parse_set(s));
   // Which environment: --env, else the file's, else a set's, else the default.
   std::string id = env_id;
-  if (id.empty() && file.contains("env") && file["env"].contains("id")) id = file["env"]["id"].get<std::string>();
+  const auto id_of = [](const json& j, const std::string& where) {
+    const json& v = j["env"]["id"];
+    if (!v.is_string()) throw Error("config key '" + where + ".env.id': expected a string, got " + v.dump());
+    return v.get<std::string>();
+  };
+  const auto names_env = [](const json& j) { return j.is_object() && j.contains("env") && j["env"].is_object() && j["env"].contains("id"); };
+  if (id.empty() && names_env(file)) id = id_of(file, "config");
   for (const auto& s : set_objs)
-    if (s.contains("env") && s["env"].is_object() && s["env"].contains("id")) id = s["env"]["id"].get<std::string>();
+    if (names_env(s)) id = id_of(s, "--set");
   if (id.empty()) id = cfg["env"]["id"].get<std::string>();
   // The file's and the sets' environment config apply to the environment chosen, even when
   // they name another one (`--config fetch_pick_place.json --env env.fetch_ode` runs the

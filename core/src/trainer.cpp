@@ -176,8 +176,8 @@ double Trainer::validation_value(const EvalReport& v, const std::string& name) c
 
 void Trainer::check_pretrain() const {
   const auto& pc = opt_.config["pretrain"];
+  // Ranges are checked with the config (run_config.cpp); these are the keys that depend on others.
   const uint32_t restarts = pc["restarts"];
-  if (restarts == 0) throw Error("config key 'pretrain.restarts' must be at least 1");
   if (restarts > 1 && pc["keep_best"].get<bool>())
     throw Error("config keys 'pretrain.restarts' and 'pretrain.keep_best' exclude each other: a skill keeps its best run "
                 "or its best evaluation, not both");
@@ -189,9 +189,7 @@ void Trainer::check_pretrain() const {
 void Trainer::check_selection(const std::string& stage) const {
   const auto& sel = opt_.config[stage]["select"];
   const std::string key = stage + ".select", by = sel["by"];
-  if (sel["every"].get<uint32_t>() == 0) throw Error("config key '" + key + ".every' must be at least 1");
   const uint32_t restarts = sel["restarts"];
-  if (restarts == 0) throw Error("config key '" + key + ".restarts' must be at least 1");
   if (restarts > 1 && sel["episodes"].get<uint32_t>() == 0)
     throw Error("config key '" + key + ".restarts' is " + std::to_string(restarts) + ", but '" + key +
                 ".episodes' is 0: the best run is chosen by validation");
@@ -597,6 +595,7 @@ void Trainer::train_flat() {
 // One policy acting on the environment's own episodes, every step: the flat baseline, or an
 // option on its own (pretrain.restarts).
 EvalReport Trainer::evaluate_alone(Policy& policy, const std::string& name, uint64_t first_seed, uint32_t episodes) {
+  require_at_least(episodes, 1, "evaluation episodes");
   Worker& w = h_->master();
   std::vector<double> obs(h_->obs_dim()), act(h_->act_dim()), m(h_->metric_names().size());
   std::vector<double> rets, lens;
@@ -646,6 +645,7 @@ EvalReport Trainer::evaluate(uint32_t episodes) {
 }
 
 EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes) {
+  require_at_least(episodes, 1, "evaluation episodes");
   const VolleyParams vp = VolleyParams::from(opt_.config);
   double t0 = now_seconds();
   std::vector<Episode> eps = run_volley_episodes(*h_, first_seed, episodes, VolleyMode::evaluate, vp);
@@ -773,7 +773,24 @@ void Trainer::load_checkpoint(const std::string& path) {
     a.erase("workers");
     b.erase("workers");
     if (a != b)
-      throw Error(path + ": the checkpoint was written with a different config (see " + opt_.out_dir + "/config.json)");
+      throw Error(path + ": the checkpoint was written with a different config (" + first_difference(a, b) + "; see " +
+                  opt_.out_dir + "/config.json)");
+    // The run directory's config.json is what eval, automaton and report read: an edit to it
+    // after the checkpoint would make them load the run under a config it was not trained with.
+    const std::string stored = opt_.out_dir + "/config.json";
+    if (fs::exists(stored)) {
+      const std::vector<uint8_t> text = read_file(stored);
+      nlohmann::json c;
+      try {
+        c = complete_run_config(nlohmann::json::parse(text.begin(), text.end()), stored);
+      } catch (const nlohmann::json::exception& e) {
+        throw Error(stored + ": " + e.what());
+      }
+      c.erase("workers");
+      if (c != a)
+        throw Error(stored + " was changed after the checkpoint was written (" + first_difference(a, c) +
+                    "): restore it, or train into a new run directory");
+    }
     State s = read_state(r, version);
     load_components(r, path);
     *s_ = std::move(s);

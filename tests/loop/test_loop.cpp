@@ -405,8 +405,9 @@ TEST(Loop, SelectionAndRestartConfigErrorsNameTheKey) {
             "config key 'joint.select.at_least.steps' must be a number, got \"many\"");
   EXPECT_EQ(message({"joint.select.by=speed"}),  // named even while nothing is validated
             "config key 'joint.select.by' names \"speed\", which env.waypoints does not measure " + known);
-  EXPECT_EQ(message({"planner_training.select.every=0"}), "config key 'planner_training.select.every' must be at least 1");
-  EXPECT_EQ(message({"pretrain.restarts=0"}), "config key 'pretrain.restarts' must be at least 1");
+  EXPECT_EQ(message({"planner_training.select.every=0"}),
+            "config key 'planner_training.select.every' is 0, outside its allowed range >= 1");
+  EXPECT_EQ(message({"pretrain.restarts=0"}), "config key 'pretrain.restarts' is 0, outside its allowed range >= 1");
   EXPECT_EQ(message({"pretrain.restarts=2", "pretrain.keep_best=true"}),
             "config keys 'pretrain.restarts' and 'pretrain.keep_best' exclude each other: a skill keeps its best run or "
             "its best evaluation, not both");

@@ -36,8 +36,20 @@ HILORL_API const char* hilorl_runtime_last_error(const hilorl_runtime* rt);
 
 /* Load a plugin file, or every .so in a folder. */
 HILORL_API hlr_status hilorl_runtime_load_plugin(hilorl_runtime* rt, const char* path);
-/* Load HILORL_PLUGIN_PATH, then the installed plugin folder next to libhilorl.so. */
+/* Load HILORL_PLUGIN_PATH, then the installed plugin folder next to libhilorl.so. A file there
+ * that does not load (not a plugin, another ABI, a duplicate id) and a folder that does not exist
+ * are skipped, each with a warning, and listed by hilorl_runtime_skipped; the rest loads and the
+ * call returns HLR_OK. (hilorl_runtime_load_plugin on a bad file is an error.) */
 HILORL_API hlr_status hilorl_runtime_load_search_path(hilorl_runtime* rt);
+HILORL_API uint32_t hilorl_runtime_skipped_count(const hilorl_runtime* rt);
+/* The index-th skipped path and why; both strings valid while the runtime lives. */
+HILORL_API hlr_status hilorl_runtime_skipped(const hilorl_runtime* rt, uint32_t index, const char** path,
+                                             const char** reason);
+
+/* The runtime checks what plugins return (finite, in-bounds observations and rewards, predicates
+ * in [0, 1], finite actions and logits; a violation is an error naming the component, the call,
+ * the episode and step). On by default; 0 turns them off for the whole process (benchmarks). */
+HILORL_API void hilorl_set_output_checks(uint32_t on);
 
 typedef struct hilorl_component_info {
   uint32_t struct_size;

@@ -30,6 +30,9 @@ const char* const kFetchDefaultsJson = R"({
 })";
 
 namespace {
+// How far past a stop the observed finger opening may be: 2.5 x the largest error measured.
+constexpr double kFingerStopError = 0.003;
+
 double positive(const sdk::Config& c, const char* key, double lo, double hi) {
   double v = c.get<double>(key);
   if (!(v >= lo && v <= hi))
@@ -86,8 +89,12 @@ sdk::EnvSpec FetchEnv::spec() const {
   sdk::EnvSpec s;
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> lo(obs::kDim, -inf), hi(obs::kDim, inf);
-  lo[obs::kFingerLeft] = lo[obs::kFingerRight] = 0.0;
-  hi[obs::kFingerLeft] = hi[obs::kFingerRight] = scene::kFingerTravel;
+  // The travel is [0, kFingerTravel], but the engines enforce the sliders' stops with a small
+  // error: a finger driven into a stop passes it by up to 2e-4 m on Bullet and 1.1e-3 m on ODE
+  // under bang-bang commands. The bounds declare what the observation reports (the simulated
+  // opening, unclamped, as the task's own tests read it), with room for that error.
+  lo[obs::kFingerLeft] = lo[obs::kFingerRight] = -kFingerStopError;
+  hi[obs::kFingerLeft] = hi[obs::kFingerRight] = scene::kFingerTravel + kFingerStopError;
   lo[obs::kGoalDistance] = 0.0;
   lo[obs::kWasLifted] = 0.0, hi[obs::kWasLifted] = 1.0;
   s.observation = sdk::Box(lo, hi, std::vector<std::string>(kObservationNames, kObservationNames + obs::kDim));

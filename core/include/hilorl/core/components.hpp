@@ -1,5 +1,7 @@
 // RAII wrappers over the component tables of the C ABI. Every failing call throws hilorl::Error
-// with the component id, the call and the plugin's own message.
+// with the component id, the call and the plugin's own message; every call is recorded for the
+// crash and hang reports (plugin_calls.hpp); what a call returns is checked (finite, in bounds)
+// unless the checks are off.
 #pragma once
 
 #include <cstdint>
@@ -9,6 +11,7 @@
 
 #include "hilorl/abi.h"
 #include "hilorl/core/error.hpp"
+#include "hilorl/core/plugin_calls.hpp"
 #include "hilorl/core/registry.hpp"
 
 namespace hilorl {
@@ -22,7 +25,10 @@ class Handle {
  public:
   Handle(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host);
   ~Handle() {
-    if (self_) api_->destroy(self_);
+    if (self_) {
+      PluginCall in(id_.c_str(), "destroy");
+      api_->destroy(self_);
+    }
   }
   Handle(const Handle&) = delete;
   Handle& operator=(const Handle&) = delete;
@@ -32,18 +38,32 @@ class Handle {
   const Api* api() const { return api_; }
 
  protected:
-  void check(hlr_status st, const char* what) const {
+  // Run one call of the plugin's table (a lambda returning its status), recorded as `what`.
+  template <class F>
+  void call(const char* what, F&& fn) const {
+    hlr_status st;
+    {
+      PluginCall in(id_.c_str(), what);
+      st = fn();
+    }
     if (st != HLR_OK) fail(st, what);
   }
   [[noreturn]] void fail(hlr_status st, const char* what) const;
+  // A plugin output that breaks the contract: an error naming the component, the call, the
+  // episode and step this thread is in, and what is wrong.
+  [[noreturn]] void bad_output(const char* what, const std::string& detail, hlr_status st = HLR_ERR_NUMERIC) const;
   // Two-call idiom for byte blobs.
   template <class F>
-  std::vector<uint8_t> read_blob(const char* what, F&& call) const {
+  std::vector<uint8_t> read_blob(const char* what, F&& blob) const {
     uint64_t size = 0;
-    hlr_status st = call(nullptr, 0, &size);
+    hlr_status st;
+    {
+      PluginCall in(id_.c_str(), what);
+      st = blob(nullptr, 0, &size);
+    }
     if (st != HLR_OK && st != HLR_ERR_BUFFER_TOO_SMALL) fail(st, what);
     std::vector<uint8_t> out(size);
-    check(call(out.data(), size, &size), what);
+    call(what, [&] { return blob(out.data(), size, &size); });
     out.resize(size);
     return out;
   }
@@ -63,19 +83,13 @@ class Environment : public Handle<hlr_env_api> {
   uint32_t act_dim() const { return spec_.action.dim; }
   std::vector<std::string> metric_names() const;
   std::vector<std::string> skill_names() const;
-  void reset(uint64_t seed, double* obs) { check(api_->reset(self_, seed, obs), "reset"); }
-  hlr_step_result step(const double* action, double* obs) {
-    hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0.0};
-    check(api_->step(self_, action, obs, &r), "step");
-    return r;
+  void reset(uint64_t seed, double* obs);
+  hlr_step_result step(const double* action, double* obs);
+  void metrics(double* out) {
+    call("metrics", [&] { return api_->metrics(self_, out); });
   }
-  void metrics(double* out) { check(api_->metrics(self_, out), "metrics"); }
-  void skill_reset(uint32_t skill, uint64_t seed, double* obs) {
-    check(api_->skill_reset(self_, skill, seed, obs), "skill_reset");
-  }
-  void skill_status(uint32_t skill, double* reward, uint32_t* done) {
-    check(api_->skill_status(self_, skill, reward, done), "skill_status");
-  }
+  void skill_reset(uint32_t skill, uint64_t seed, double* obs);
+  void skill_status(uint32_t skill, double* reward, uint32_t* done);
   // The skills that may start now (the initiation sets): skill_count entries of 0 / 1, at least
   // one 1; all 1 when the environment declares none.
   void skill_available(uint32_t* out);
@@ -87,6 +101,7 @@ class Environment : public Handle<hlr_env_api> {
   std::string render_svg() const;
 
  private:
+  void check_observation(const char* what, const double* obs) const;
   hlr_env_spec spec_{};
 };
 
@@ -96,30 +111,29 @@ class PredicateGenerator : public Handle<hlr_predicates_api> {
                      const hlr_box& observation);
   uint32_t count() const { return count_; }
   hlr_predicate_info describe(uint32_t i) const;
-  void evaluate(uint32_t batch, const double* obs, double* out) {
-    check(api_->evaluate(self_, batch, obs, out), "evaluate");
-  }
+  void evaluate(uint32_t batch, const double* obs, double* out);
 
  private:
-  uint32_t count_ = 0;
+  uint32_t count_ = 0, obs_dim_ = 0;
 };
 
 class Policy : public Handle<hlr_policy_api> {
  public:
   Policy(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host,
          const hlr_box& observation, const hlr_box& action, uint64_t seed);
-  void act(uint32_t batch, const double* obs, bool explore, double* action) {
-    check(api_->act(self_, batch, obs, explore ? 1u : 0u, action), "act");
-  }
+  void act(uint32_t batch, const double* obs, bool explore, double* action);
   void observe(const double* obs, const double* action, double reward, const double* next_obs, bool terminated) {
-    check(api_->observe(self_, obs, action, reward, next_obs, terminated ? 1u : 0u), "observe");
+    call("observe", [&] { return api_->observe(self_, obs, action, reward, next_obs, terminated ? 1u : 0u); });
   }
   void episode_start() {
-    if (api_->episode_start) check(api_->episode_start(self_), "episode_start");
+    if (api_->episode_start) call("episode_start", [&] { return api_->episode_start(self_); });
   }
   hlr_policy_stats update(uint32_t n);
   std::vector<uint8_t> save(uint32_t flags) const;
   void load(const std::vector<uint8_t>& blob);
+
+ private:
+  uint32_t act_dim_ = 0;
 };
 
 struct PlannerExplanation {
@@ -134,10 +148,10 @@ class Planner : public Handle<hlr_planner_api> {
   uint32_t inputs() const { return inputs_; }
   uint32_t options() const { return options_; }
   hlr_planner_params params();
-  void forward(uint32_t batch, const double* preds, bool train, uint64_t noise_seed, double* logits) {
-    check(api_->forward(self_, batch, preds, train ? 1u : 0u, noise_seed, logits), "forward");
+  void forward(uint32_t batch, const double* preds, bool train, uint64_t noise_seed, double* logits);
+  void backward(const double* dlogits) {
+    call("backward", [&] { return api_->backward(self_, dlogits); });
   }
-  void backward(const double* dlogits) { check(api_->backward(self_, dlogits), "backward"); }
   hlr_planner_schedule schedule(uint32_t event, bool succeeded);
   PlannerExplanation explain(uint32_t option) const;
   std::vector<uint8_t> save() const;

@@ -3,7 +3,8 @@
 // Plugins are loaded with dlopen(RTLD_NOW | RTLD_LOCAL) from explicit paths and from the plugin
 // search path: HILORL_PLUGIN_PATH (':'-separated folders or files), then the plugin folder next to
 // the running binary (install and build trees share the layout bin/ + lib/hilorl/plugins/). The
-// current directory is never searched implicitly.
+// current directory is never searched implicitly. A bad file on the search path is skipped with a
+// warning; a bad explicit path is an error.
 #pragma once
 
 #include <memory>
@@ -46,6 +47,11 @@ const char* kind_name(uint32_t kind);
 const hlr_host* default_host();
 void set_log_level(uint32_t level);
 
+// A file or folder of the search path that was not loaded, and why.
+struct SkippedPlugin {
+  std::string path, reason;
+};
+
 class Registry {
  public:
   explicit Registry(const hlr_host* host = default_host()) : host_(host) {}
@@ -54,8 +60,12 @@ class Registry {
   void load_file(const std::string& path);
   // Every *.so in a folder (sorted by name), or a single file.
   void load_path(const std::string& path);
-  // HILORL_PLUGIN_PATH, then the default plugin folder of the running binary.
+  // HILORL_PLUGIN_PATH, then the default plugin folder of the running binary. A file there that
+  // does not load (not a plugin, another ABI, a duplicate id) and a folder that does not exist
+  // are skipped with a warning and recorded in skipped(); the rest loads. (An explicit
+  // load_file / load_path stays an error.)
   void load_search_path();
+  const std::vector<SkippedPlugin>& skipped() const { return skipped_; }
   // The folders searched by load_search_path(), in order.
   static std::vector<std::string> search_path();
 
@@ -70,6 +80,8 @@ class Registry {
   const hlr_host* host_;
   std::vector<std::shared_ptr<PluginLibrary>> libraries_;
   std::vector<ComponentRecord> components_;
+  std::vector<SkippedPlugin> skipped_;
+  void skip(const std::string& path, const std::string& reason);
 };
 
 }  // namespace hilorl

@@ -27,5 +27,7 @@ json complete_run_config(const json& stored, const std::string& where);
 // The same over a resolved config (a run's config.json, for fine-tuning it) instead of the
 // defaults and the preset; the environment stays the base's.
 json resolve_run_config_over(const json& base, const std::string& file_json, const std::vector<std::string>& sets);
+// Where two configs first differ, for errors: "key 'ppo.lr' is 0.005, now 0.01".
+std::string first_difference(const json& was, const json& now);
 
 }  // namespace hilorl
