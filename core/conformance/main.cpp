@@ -389,6 +389,26 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hilorl-conformance: --seed: '%s' is not an unsigned integer\n", seed_text.c_str());
     return 2;
   }
+  // Every --check must name a check or a group of them: a typo must not run nothing and pass.
+  {
+    std::vector<std::string> unknown;
+    for (const auto& p : only) {
+      bool any = p == "library.load";  // the discovery step, always run
+      for (const auto& c : all_checks()) any = any || selected({p}, c.name);
+      if (!any) unknown.push_back(p);
+    }
+    if (!unknown.empty()) {
+      std::string names, groups;
+      for (const auto& c : all_checks()) {
+        names += (names.empty() ? "" : ", ") + c.name;
+        std::string g = c.name.substr(0, c.name.find('.') + 1);
+        if (groups.find(g) == std::string::npos) groups += (groups.empty() ? "" : ", ") + g;
+      }
+      for (const auto& u : unknown) std::fprintf(stderr, "hilorl-conformance: --check: no check or group named '%s'\n", u.c_str());
+      std::fprintf(stderr, "valid checks: library.load, %s\nvalid groups (NAME. or NAME.*): %s\n", names.c_str(), groups.c_str());
+      return 2;
+    }
+  }
   if (list_components) return child_list(opt, result_fd);
   if (!run_check.empty()) return child_run(opt, run_check, result_fd);
 
@@ -486,6 +506,13 @@ int main(int argc, char** argv) {
     if (!opt.component.empty() && id != opt.component) continue;
     for (const auto& c : all_checks())
       if ((c.kind == kind || c.kind == UINT32_MAX) && selected(only, c.name)) plan.emplace_back(&c, id);
+  }
+  if (!only.empty() && plan.empty() && results.size() == 1 && results[0].status == Status::Pass) {
+    std::string have;
+    for (const auto& [id, kind] : components) have += (have.empty() ? "" : ", ") + id + " (" + hilorl::kind_name(kind) + ")";
+    std::fprintf(stderr, "hilorl-conformance: --check: none of the selected checks applies to the components of %s: %s\n",
+                 opt.plugin.c_str(), have.c_str());
+    return 2;
   }
   for (const auto& [check, id] : plan) {
     Options o = opt;

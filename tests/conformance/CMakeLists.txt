@@ -68,6 +68,10 @@ add_test(NAME conformance_junit_report COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ch
   "${CMAKE_CURRENT_BINARY_DIR}/reports")
 set_tests_properties(conformance_junit_report PROPERTIES LABELS conformance TIMEOUT 120)
 
+# --check names: a typo is a usage error listing the valid names, not an empty run that conforms.
+add_test(NAME conformance_check_names COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_usage.sh ${_kit} "${_dir}")
+set_tests_properties(conformance_check_names PROPERTIES LABELS conformance TIMEOUT 120)
+
 # Every plugin the project ships (whatever is in the plugin folder when the test runs) passes.
 add_test(NAME conformance_shipped_plugins COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_shipped.sh ${_kit}
   "${HILORL_PLUGIN_OUTPUT_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/shipped")
