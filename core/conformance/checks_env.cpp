@@ -423,13 +423,52 @@ std::vector<uint8_t> save_blob(Env& e, const std::string& what) {
   return blob;
 }
 
+void check_render(Context& ctx) {
+  auto env = make_env(ctx);
+  std::vector<double> obs(env->obs_dim());
+  Rng r = ctx.rng("env.render");
+  uint64_t seed = r.next() % 1000000;
+  env->reset(seed, obs.data());
+  const auto render = env->api()->render_svg;
+  if (!env->can_render()) {
+    uint64_t size = 0;
+    hlr_status st = render ? render(env->self(), nullptr, 0, &size) : HLR_ERR_UNSUPPORTED;
+    if (st == HLR_OK || st == HLR_ERR_BUFFER_TOO_SMALL) warn("render_svg works but HLR_ENV_CAN_RENDER is not announced");
+    skip("the environment does not announce HLR_ENV_CAN_RENDER");
+  }
+  // A frame mid-episode, as the run report renders them.
+  std::vector<double> act(env->act_dim());
+  for (int k = 0; k < 3; ++k) {
+    sample_box(r, env->spec().action, act.data());
+    hlr_step_result res = env->step(act.data(), obs.data());
+    if (res.terminated || res.truncated) break;
+  }
+  const std::string where = " (after reset(seed " + std::to_string(seed) + ") and up to 3 steps)" + ctx.seed_note();
+  uint64_t size = 0;
+  hlr_status st = render(env->self(), nullptr, 0, &size);
+  expect(st == HLR_ERR_BUFFER_TOO_SMALL, "render_svg(NULL, 0) returned " + status_text(st) +
+                                             " (expected HLR_ERR_BUFFER_TOO_SMALL and the size)" + err_of(*env) + where);
+  expect(size > 0, "render_svg reported a size of 0" + where);
+  // Guard bytes after the announced size catch an overrun.
+  std::vector<char> buf(size + 16, '\x5a');
+  uint64_t got = 0;
+  st = render(env->self(), buf.data(), size, &got);
+  expect(st == HLR_OK, "render_svg failed with " + status_text(st) + err_of(*env) + where);
+  expect(got <= size, "render_svg wrote " + std::to_string(got) + " bytes after announcing " + std::to_string(size) + where);
+  for (size_t i = size; i < buf.size(); ++i) expect(buf[i] == '\x5a', "render_svg wrote past the buffer it was given" + where);
+  std::string svg(buf.data(), strnlen(buf.data(), got));
+  expect(svg.find("<svg") != std::string::npos && svg.find("</svg>") != std::string::npos,
+         "render_svg did not write an SVG document (no <svg ...> ... </svg>): '" + svg.substr(0, 60) + "'" + where);
+  ctx.note = "a frame of " + std::to_string(svg.size()) + " bytes";
+}
+
 void check_save_restore(Context& ctx) {
   auto a = make_env(ctx);
   if (!(a->spec().flags & HLR_ENV_CAN_SAVE)) {
     uint64_t size = 0;
     std::vector<double> obs(a->obs_dim());
     a->reset(1, obs.data());
-    hlr_status st = a->api()->save_state(a->self(), nullptr, 0, &size);
+    hlr_status st = a->api()->save_state ? a->api()->save_state(a->self(), nullptr, 0, &size) : HLR_ERR_UNSUPPORTED;
     if (st == HLR_OK || st == HLR_ERR_BUFFER_TOO_SMALL) warn("save_state works but HLR_ENV_CAN_SAVE is not announced");
     skip("the environment does not announce HLR_ENV_CAN_SAVE");
   }
@@ -588,6 +627,7 @@ void add_env_checks(std::vector<Check>& out) {
   out.push_back({"env.skills", E, "skills named uniquely; skill_reset/skill_status seeded, finite, consistent; bad indices are errors", check_skills});
   out.push_back({"env.initiation", E, "skill_available (if declared): 0/1 per skill, at least one available, seeded and consistent", check_initiation});
   out.push_back({"env.save_restore", E, "save/restore round trip: same future, byte-identical re-save; empty/truncated blobs rejected", check_save_restore});
+  out.push_back({"env.render", E, "render_svg (if HLR_ENV_CAN_RENDER): two-call idiom, no overrun, an SVG document", check_render});
   out.push_back({"env.isolation", E, "interleaved instances behave as if alone (no shared state)", check_isolation});
   out.push_back({"env.threads", E, "two instances on two threads give the same episodes as alone", check_threads});
 }

@@ -68,6 +68,9 @@ void check_exports(Context& ctx) {
 }
 
 // The API table of a component kind: its minimum size and the functions that must be present.
+// Only the required ones (the headers mark the rest Optional): save_state / restore_state /
+// render_svg / skill_available may be NULL without their capability flag, which the host and
+// env.spec check on an instance; episode_start may be NULL.
 struct ApiShape {
   uint32_t size;
   std::vector<std::pair<const char*, bool>> fns;  // name, present
@@ -84,8 +87,6 @@ ApiShape api_shape(const hlr_component& c) {
       add("destroy", (void*)a->destroy), add("last_error", (void*)a->last_error), add("get_spec", (void*)a->get_spec);
       add("reset", (void*)a->reset), add("step", (void*)a->step), add("metrics", (void*)a->metrics);
       add("skill_reset", (void*)a->skill_reset), add("skill_status", (void*)a->skill_status);
-      add("save_state", (void*)a->save_state), add("restore_state", (void*)a->restore_state);
-      add("render_svg", (void*)a->render_svg);
       break;
     }
     case HLR_KIND_PREDICATES: {
@@ -190,6 +191,20 @@ void check_descriptors(Context& ctx) {
       }
     }
   }
+  // Ids are unique across plugins: a host loading the search path refuses a second provider of
+  // an id, so a component that reuses a shipped (or installed) id cannot be used beside it.
+  for (const auto& other : search_path_plugins(ctx.opt.plugin)) {
+    Registry neighbour;
+    try {
+      neighbour.load_file(other);
+    } catch (const std::exception&) {
+      continue;  // a broken neighbour is not this plugin's problem
+    }
+    for (const std::string& id : ids)
+      if (neighbour.find(id))
+        problems.push_back("component id '" + id + "' is already provided by " + other +
+                           " on the plugin search path (a host loading both refuses the second; choose another id)");
+  }
   expect(problems.empty(), join(problems, "; "));
   // Unknown ids: the host looks components up by id; a miss must be an error naming the id.
   Registry reg;
@@ -206,6 +221,25 @@ void check_descriptors(Context& ctx) {
   }
 }
 
+// What makes an entry unusable for creating instances: the kit reports it instead of following
+// the NULL pointer itself (the runtime's loader refuses such an entry too).
+std::vector<std::string> unusable(const hlr_plugin& e) {
+  std::vector<std::string> p;
+  if (e.component_count > 0 && !e.components) {
+    p.push_back("component_count is " + std::to_string(e.component_count) + " but components is NULL");
+    return p;
+  }
+  for (uint32_t i = 0; i < e.component_count; ++i) {
+    const hlr_component& c = e.components[i];
+    std::string who = "component " + std::to_string(i) + (c.id ? " (" + std::string(c.id) + ")" : "");
+    if (c.struct_size < sizeof(hlr_component)) p.push_back(who + ": struct_size " + std::to_string(c.struct_size) + " < " + std::to_string(sizeof(hlr_component)));
+    else if (!c.create) p.push_back(who + ": create is NULL");
+    else if (!c.api) p.push_back(who + ": api table is NULL");
+    else if (!static_cast<const hlr_env_api*>(c.api)->destroy) p.push_back(who + ": api function 'destroy' is NULL");  // same slot in every table
+  }
+  return p;
+}
+
 void check_load_unload(Context& ctx) {
   constexpr int kRounds = 5;
   std::string note;
@@ -218,6 +252,7 @@ void check_load_unload(Context& ctx) {
     auto* e = static_cast<const hlr_plugin*>(dlsym(h, HLR_PLUGIN_ENTRY_SYMBOL));
     expect(e != nullptr, "no entry symbol in round " + std::to_string(round));
     require_major(*e);
+    if (auto p = unusable(*e); !p.empty()) fail("cannot create instances: " + join(p, "; "));
     if (e->init) {
       hlr_status st = e->init(default_host());
       expect(st == HLR_OK, "init failed with " + status_text(st) + " in round " + std::to_string(round));
@@ -228,7 +263,7 @@ void check_load_unload(Context& ctx) {
       void* self = nullptr;
       char err[1024] = {0};
       hlr_status st = c.create("{}", default_host(), &self, err, sizeof err);
-      expect(st == HLR_OK && self, std::string(c.id) + ": create(\"{}\") failed with " + status_text(st) + ": " + err);
+      expect(st == HLR_OK && self, std::string(c.id ? c.id : "(no id)") + ": create(\"{}\") failed with " + status_text(st) + ": " + err);
       static_cast<const hlr_env_api*>(c.api)->destroy(self);  // destroy has the same slot in every table
     }
     if (e->deinit) e->deinit();

@@ -5,6 +5,7 @@
 // and input / option counts for a planner (synthetic unless --env names an environment).
 #include <algorithm>
 #include <cstring>
+#include <functional>
 #include <regex>
 #include <set>
 
@@ -116,6 +117,15 @@ void check_pred_count(Context& ctx) {
   ctx.note = std::to_string(n) + " predicates; context: " + s.context;
 }
 
+// The features a predicate says it reads lie inside the observation it was bound to.
+void check_sources(const hlr_predicate_info& info, uint32_t i, uint32_t dim, const std::string& where) {
+  std::string who = "predicate " + std::to_string(i) + " (" + (info.id ? info.id : "") + ")";
+  expect(info.source_count == 0 || info.sources, who + ": source_count > 0 but sources is NULL" + where);
+  for (uint32_t k = 0; k < info.source_count; ++k)
+    expect(info.sources[k] < dim, who + ": source feature " + std::to_string(info.sources[k]) + " >= observation dim " +
+                                      std::to_string(dim) + where);
+}
+
 void check_pred_describe(Context& ctx) {
   PredSetup s = pred_setup(ctx);
   auto g = s.make(ctx);
@@ -132,10 +142,7 @@ void check_pred_describe(Context& ctx) {
     expect(info.id && *info.id, who + ": id is empty");
     expect(info.text && *info.text, who + " (" + info.id + "): text is empty");
     expect(ids.insert(info.id).second, who + ": id '" + std::string(info.id) + "' repeats");
-    expect(info.source_count == 0 || info.sources, who + ": source_count > 0 but sources is NULL");
-    for (uint32_t k = 0; k < info.source_count; ++k)
-      expect(info.sources[k] < dim, who + " (" + info.id + "): source feature " + std::to_string(info.sources[k]) +
-                                        " >= observation dim " + std::to_string(dim));
+    check_sources(info, i, dim, "");
     first_ids.push_back(info.id);
     copies.emplace_back(info.id);
   }
@@ -149,14 +156,64 @@ void check_pred_describe(Context& ctx) {
   expect(g->api()->describe(g->self(), n, &info) != HLR_OK, "describe(" + std::to_string(n) + ") past the end returned HLR_OK");
 }
 
+// Every output of `g` for the rows `obs` is finite and in [0, 1]; `where(k)` says where row k
+// came from, `names` (optional) names the features shown.
+void check_outputs(PredicateGenerator& g, const hlr_box& b, const std::vector<double>& obs,
+                   const std::function<std::string(uint32_t)>& where, bool named, const std::string& seed_note) {
+  const uint32_t n = g.count(), rows = static_cast<uint32_t>(obs.size() / b.dim);
+  std::vector<double> out(size_t(rows) * n);
+  g.evaluate(rows, obs.data(), out.data());
+  for (uint32_t k = 0; k < rows; ++k)
+    for (uint32_t j = 0; j < n; ++j) {
+      double v = out[size_t(k) * n + j];
+      if (std::isfinite(v) && v >= 0.0 && v <= 1.0) continue;
+      std::string row;
+      for (uint32_t i = 0; i < b.dim && i < 12; ++i)
+        row += (i ? ", " : "") + (named && b.names[i] ? std::string(b.names[i]) + " = " : std::string()) +
+               fmt(obs[size_t(k) * b.dim + i]);
+      fail("predicate " + std::to_string(j) + " (" + g.describe(j).id + ") = " + fmt(v) + ", outside [0, 1], " + where(k) +
+           " [" + row + (b.dim > 12 ? ", ..." : "") + "]" + seed_note);
+    }
+}
+
+// Observations an environment really produces: reset, then seeded uniform actions (episodes 0
+// and 1) or bang-bang actions at the bounds (episode 2), which drive the state to its extremes.
+// Row k's origin goes into where[k]. An environment error ends the rollouts early.
+void rollouts(Environment& env, Rng& r, uint32_t max_steps, std::vector<double>& obs, std::vector<std::string>& where) {
+  const hlr_box& a = env.spec().action;
+  const uint32_t d = env.obs_dim(), steps = std::max<uint32_t>(1, std::min(max_steps, env.spec().max_episode_steps));
+  std::vector<double> o(d), act(a.dim);
+  const std::string id = env.id();
+  try {
+    for (uint32_t ep = 0; ep < 3; ++ep) {
+      const uint64_t seed = r.next() % 1000000;
+      const std::string how = ep < 2 ? "random actions" : "bang-bang actions";
+      env.reset(seed, o.data());
+      obs.insert(obs.end(), o.begin(), o.end());
+      where.push_back("after reset of " + id + " (seed " + std::to_string(seed) + ")");
+      for (uint32_t t = 1; t <= steps; ++t) {
+        if (ep < 2) sample_box(r, a, act.data());
+        else
+          for (uint32_t i = 0; i < a.dim; ++i) act[i] = r.next() % 2 ? a.high[i] : a.low[i];
+        hlr_step_result res = env.step(act.data(), o.data());
+        obs.insert(obs.end(), o.begin(), o.end());
+        where.push_back("at step " + std::to_string(t) + " of an episode of " + id + " (reset seed " + std::to_string(seed) +
+                        ", " + how + ")");
+        if (res.terminated || res.truncated) break;
+      }
+    }
+  } catch (const Error&) {
+    // The environment's own checks report its errors; the rows so far are still real ones.
+  }
+}
+
 void check_pred_range(Context& ctx) {
   PredSetup s = pred_setup(ctx);
   auto g = s.make(ctx);
-  const uint32_t n = g->count();
   hlr_box b = s.box.view();
   Rng r = ctx.rng("predicates.range");
   const uint32_t rows = 96;
-  std::vector<double> obs, out(size_t(rows) * n);
+  std::vector<double> obs;
   random_rows(r, b, rows, obs);
   // Half the rows: extreme finite values, at, beyond and far beyond the bounds.
   const double extremes[] = {0.0, -0.0, 1e-310, -1e-310, 1e6, -1e6, 1e300, -1e300, 1.0, -1.0};
@@ -171,16 +228,53 @@ void check_pred_range(Context& ctx) {
       else if (pick == 12 && std::isfinite(hi)) v = std::nextafter(hi, INFINITY);
       else if (pick == 13 && std::isfinite(lo)) v = std::nextafter(lo, -INFINITY);
     }
-  g->evaluate(rows, obs.data(), out.data());
-  for (uint32_t k = 0; k < rows; ++k)
-    for (uint32_t j = 0; j < n; ++j) {
-      double v = out[size_t(k) * n + j];
-      if (std::isfinite(v) && v >= 0.0 && v <= 1.0) continue;
-      std::string row;
-      for (uint32_t i = 0; i < b.dim && i < 12; ++i) row += (i ? ", " : "") + fmt(obs[size_t(k) * b.dim + i]);
-      fail("predicate " + std::to_string(j) + " (" + g->describe(j).id + ") = " + fmt(v) + ", outside [0, 1], for the observation [" +
-           row + (b.dim > 12 ? ", ..." : "") + "]" + ctx.seed_note());
+  check_outputs(*g, b, obs, [](uint32_t) { return std::string("for the observation"); }, false, ctx.seed_note());
+  // Synthetic rows miss the values an environment really produces (exact step fractions, joint
+  // limits, ties between features): the generator also sees the episodes of every environment
+  // whose space it binds to (only --env's, if given).
+  EnvSource src;
+  std::vector<const ComponentRecord*> envs;
+  if (!ctx.opt.env.empty()) {
+    for (const ComponentRecord* rec : src.envs(ctx))
+      if (ctx.opt.env == rec->component->id) envs.push_back(rec);
+    if (envs.empty()) fail("--env " + ctx.opt.env + ": no such environment in the plugin or on the plugin search path");
+  } else {
+    envs = src.envs(ctx);
+  }
+  const bool is_interval = ctx.id() == "predicates.interval";
+  std::string used;
+  size_t total = 0;
+  for (const ComponentRecord* rec : envs) {
+    const std::string id = rec->component->id;
+    std::unique_ptr<Environment> env;
+    std::unique_ptr<PredicateGenerator> h;
+    OwnedBox space;
+    try {
+      env = std::make_unique<Environment>(*rec, ctx.opt.env.empty() ? "{}" : ctx.opt.env_config, default_host());
+      std::string cfg = ctx.opt.config;
+      if (cfg == "{}" && is_interval && env->spec().default_predicates_json) cfg = env->spec().default_predicates_json;
+      space = copy_box(env->spec().observation);
+      hlr_box sb = space.view();
+      h = std::make_unique<PredicateGenerator>(*ctx.record, cfg, default_host(), sb);
+    } catch (const std::exception& e) {
+      if (!ctx.opt.env.empty()) fail("bind to " + id + "'s observation space failed: " + e.what());
+      continue;  // made for other spaces
     }
+    if (h->count() == 0) continue;
+    hlr_box sb = space.view();
+    const std::string in = " (bound to " + id + "'s observation space)";
+    for (uint32_t i = 0; i < h->count(); ++i) check_sources(h->describe(i), i, sb.dim, in);
+    std::vector<double> eobs;
+    std::vector<std::string> where;
+    Rng er = ctx.rng("predicates.range." + id);
+    rollouts(*env, er, std::min<uint32_t>(ctx.opt.max_steps, 64), eobs, where);
+    if (where.empty()) continue;
+    check_outputs(*h, sb, eobs, [&](uint32_t k) { return where[k] + ", observation"; }, true, ctx.seed_note());
+    total += where.size();
+    used += (used.empty() ? "" : ", ") + id;
+  }
+  ctx.note = std::to_string(rows) + " synthetic rows in " + s.context +
+             (used.empty() ? "; no environment's space binds" : "; " + std::to_string(total) + " observations from episodes of " + used);
 }
 
 void check_pred_batch(Context& ctx) {

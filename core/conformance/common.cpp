@@ -92,6 +92,26 @@ std::string status_text(hlr_status s) {
   return "status " + std::to_string(s);
 }
 
+std::vector<std::string> search_path_plugins(const std::string& tested_plugin) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path tested = fs::weakly_canonical(tested_plugin, ec);
+  std::vector<std::string> out;
+  for (const auto& dir : Registry::search_path()) {
+    std::vector<std::string> files;
+    if (fs::is_directory(dir, ec)) {
+      for (const auto& f : fs::directory_iterator(dir, ec))
+        if (f.path().extension() == ".so") files.push_back(f.path().string());
+    } else if (fs::is_regular_file(dir, ec)) {
+      files.push_back(dir);
+    }
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files)
+      if (fs::weakly_canonical(f, ec) != tested) out.push_back(f);
+  }
+  return out;
+}
+
 std::vector<const ComponentRecord*> EnvSource::envs(const Context& ctx) {
   std::vector<const ComponentRecord*> out;
   if (ctx.registry)
@@ -99,25 +119,11 @@ std::vector<const ComponentRecord*> EnvSource::envs(const Context& ctx) {
       if (c.component->kind == HLR_KIND_ENV) out.push_back(&c);
   if (!registry) {
     registry = std::make_unique<Registry>();
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    fs::path tested = fs::weakly_canonical(ctx.opt.plugin, ec);
-    for (const auto& dir : Registry::search_path()) {
-      std::vector<std::string> files;
-      if (fs::is_directory(dir, ec)) {
-        for (const auto& f : fs::directory_iterator(dir, ec))
-          if (f.path().extension() == ".so") files.push_back(f.path().string());
-      } else if (fs::is_regular_file(dir, ec)) {
-        files.push_back(dir);
-      }
-      std::sort(files.begin(), files.end());
-      for (const auto& f : files) {
-        if (fs::weakly_canonical(f, ec) == tested) continue;
-        try {
-          registry->load_file(f);
-        } catch (const std::exception&) {
-          // A broken neighbour (or a duplicate id) is not this plugin's problem.
-        }
+    for (const auto& f : search_path_plugins(ctx.opt.plugin)) {
+      try {
+        registry->load_file(f);
+      } catch (const std::exception&) {
+        // A broken neighbour (or a duplicate id) is not this plugin's problem.
       }
     }
   }

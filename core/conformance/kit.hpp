@@ -96,6 +96,10 @@ OwnedBox copy_box(const hlr_box& b);
 void sample_box(Rng& r, const hlr_box& b, double* out);
 std::string status_text(hlr_status s);
 
+// The plugin files on the plugin search path (HILORL_PLUGIN_PATH, then the default folder), in
+// search order, without the tested file itself.
+std::vector<std::string> search_path_plugins(const std::string& tested_plugin);
+
 // The environments that can supply context (an observation space, default predicates): the
 // tested plugin's own, then those on the plugin search path. Loaded lazily, errors ignored.
 struct EnvSource {

@@ -52,6 +52,11 @@ Environment::Environment(const ComponentRecord& rec, const std::string& config_j
   check(api_->get_spec(self_, &spec_), "get_spec");
   if (spec_.observation.dim == 0 || spec_.action.dim == 0)
     throw Error(id_ + ": observation and action spaces must not be empty");
+  // A capability flag promises its functions (env.h): refuse the flag without them here, so no
+  // caller ever follows a NULL pointer.
+  if (can_save() && (!api_->save_state || !api_->restore_state))
+    throw Error(id_ + ": declares HLR_ENV_CAN_SAVE but save_state or restore_state is NULL");
+  if (can_render() && !api_->render_svg) throw Error(id_ + ": declares HLR_ENV_CAN_RENDER but render_svg is NULL");
   if (has_initiation()) {
     const bool present = api_->struct_size >= offsetof(hlr_env_api, skill_available) + sizeof(api_->skill_available) &&
                          api_->skill_available != nullptr;
@@ -86,16 +91,19 @@ std::vector<std::string> Environment::skill_names() const {
 }
 
 std::vector<uint8_t> Environment::save_state() const {
+  if (!api_->save_state) throw Error(id_ + ": save_state is NULL (the environment does not declare HLR_ENV_CAN_SAVE)");
   return read_blob("save_state", [&](uint8_t* b, uint64_t cap, uint64_t* size) {
     return api_->save_state(self_, b, cap, size);
   });
 }
 
 void Environment::restore_state(const std::vector<uint8_t>& blob) {
+  if (!api_->restore_state) throw Error(id_ + ": restore_state is NULL (the environment does not declare HLR_ENV_CAN_SAVE)");
   check(api_->restore_state(self_, blob.data(), blob.size()), "restore_state");
 }
 
 std::string Environment::render_svg() const {
+  if (!api_->render_svg) throw Error(id_ + ": render_svg is NULL (the environment does not declare HLR_ENV_CAN_RENDER)");
   std::vector<uint8_t> b = read_blob("render_svg", [&](uint8_t* buf, uint64_t cap, uint64_t* size) {
     return api_->render_svg(self_, reinterpret_cast<char*>(buf), cap, size);
   });

@@ -87,9 +87,12 @@ std::shared_ptr<PluginLibrary> PluginLibrary::open(const std::string& path, cons
     throw Error("plugin " + path + " was built for hilorl ABI " + version_string(entry->abi) +
                 " but this runtime has ABI " + version_string(ours) + " (the major versions must match)");
   }
-  if (entry->struct_size < sizeof(hlr_plugin) || !entry->components)
+  if (entry->struct_size < sizeof(hlr_plugin))
     throw Error("plugin " + path + ": malformed hlr_plugin_entry (struct_size " +
                 std::to_string(entry->struct_size) + ", expected at least " + std::to_string(sizeof(hlr_plugin)) + ")");
+  if (!entry->components)
+    throw Error("plugin " + path + ": malformed hlr_plugin_entry (component_count " + std::to_string(entry->component_count) +
+                " but components is NULL)");
   for (uint32_t i = 0; i < entry->component_count; ++i) {
     const hlr_component& c = entry->components[i];
     if (!c.id || !*c.id || !c.create || !c.api)

@@ -18,9 +18,18 @@ add_custom_target(hilorl-conformance-test-plugins ALL)
 
 # One C environment, one defect per build.
 _conformance_plugin(env_ok SOURCES plugins/broken_env.c)
-foreach(_d NAN_OBS NONDET_RESET CRASH_STEP HANG_STEP ACCEPTS_NAN NO_CLIP SHARED_STATE BAD_RESTORE NO_TRUNCATE OBS_BOUNDS INITIATION)
+foreach(_d NAN_OBS NONDET_RESET CRASH_STEP HANG_STEP ACCEPTS_NAN NO_CLIP SHARED_STATE BAD_RESTORE NO_TRUNCATE OBS_BOUNDS INITIATION SHIPPED_ID
+        RENDER RENDER_FLAG SAVE_FLAG)
   string(TOLOWER "${_d}" _n)
   _conformance_plugin(env_${_n} SOURCES plugins/broken_env.c DEFINES BROKEN_${_d})
+endforeach()
+# Not a defect: no capability flags, and the optional functions they cover left NULL.
+_conformance_plugin(env_optional_null SOURCES plugins/broken_env.c DEFINES OPTIONAL_NULL)
+# The same environment with a predicate generator made for its space (binds to nothing else).
+_conformance_plugin(env_progress_ok SOURCES plugins/broken_env.c DEFINES WITH_PROGRESS_PREDICATES)
+foreach(_d PRED_EDGE PRED_SOURCE)
+  string(TOLOWER "${_d}" _n)
+  _conformance_plugin(env_${_n} SOURCES plugins/broken_env.c DEFINES WITH_PROGRESS_PREDICATES BROKEN_${_d})
 endforeach()
 # Model components (C++ helper), one defect per build.
 foreach(_d MODELS_OK PRED_RANGE PRED_BATCH POLICY_BAD_BLOB POLICY_BOUNDS PLANNER_WRONG_GRAD PLANNER_NO_ACCUM)
@@ -28,16 +37,25 @@ foreach(_d MODELS_OK PRED_RANGE PRED_BATCH POLICY_BAD_BLOB POLICY_BOUNDS PLANNER
   _conformance_plugin(${_n} SOURCES plugins/broken_models.cpp DEFINES ${_d})
 endforeach()
 _conformance_plugin(wrong_abi SOURCES plugins/wrong_abi.c)
+_conformance_plugin(null_components SOURCES plugins/malformed_entry.c DEFINES NULL_COMPONENTS)
+_conformance_plugin(null_api SOURCES plugins/malformed_entry.c DEFINES NULL_API)
 # Leaks symbols: a plain module without hidden visibility or the version script.
 add_library(conf_extra_exports MODULE plugins/extra_exports.c)
 target_link_libraries(conf_extra_exports PRIVATE hilorl::abi)
 set_target_properties(conf_extra_exports PROPERTIES PREFIX "" OUTPUT_NAME extra_exports LIBRARY_OUTPUT_DIRECTORY "${_dir}")
 add_dependencies(hilorl-conformance-test-plugins conf_extra_exports)
 
-# expect.sh KIT PLUGIN CHECK STATUS [kit args]: the kit reports STATUS for CHECK and exits non-zero
-# (CHECK "-" and STATUS "pass": every check passes, warns or skips and the exit code is 0).
+# expect.sh KIT PLUGIN CHECK STATUS [--reason TEXT]... [kit args]: the kit reports STATUS for
+# CHECK (with every TEXT in its reason) and exits non-zero (CHECK "-" and STATUS "pass": every
+# check passes, warns or skips and the exit code is 0). REASON TEXT...: fixed strings.
 function(conformance_expect name plugin check status)
-  add_test(NAME conformance_${name} COMMAND sh ${_expect} ${_kit} "${_dir}/${plugin}.so" ${check} ${status} ${ARGN})
+  cmake_parse_arguments(ARG "" "" "REASON" ${ARGN})
+  set(_reason)
+  foreach(_r IN LISTS ARG_REASON)
+    list(APPEND _reason --reason "${_r}")
+  endforeach()
+  add_test(NAME conformance_${name} COMMAND sh ${_expect} ${_kit} "${_dir}/${plugin}.so" ${check} ${status} ${_reason}
+    ${ARG_UNPARSED_ARGUMENTS})
   set_tests_properties(conformance_${name} PROPERTIES LABELS conformance TIMEOUT 120)
 endfunction()
 
@@ -45,6 +63,10 @@ conformance_expect(control_env env_ok - pass)
 conformance_expect(control_models models_ok - pass)
 conformance_expect(wrong_abi_major wrong_abi library.abi fail)
 conformance_expect(extra_exports extra_exports library.exports fail)
+conformance_expect(null_components_load null_components library.load fail REASON "component_count 3 but components is NULL")
+conformance_expect(null_components null_components library.load_unload fail REASON "component_count is 3 but components is NULL")
+conformance_expect(null_api_load null_api library.load fail REASON "component 0 has no id, create function or api table")
+conformance_expect(null_api null_api library.load_unload fail REASON "component 0 (predicates.no_api): api table is NULL")
 conformance_expect(nan_observation env_nan_obs env.values fail)
 conformance_expect(obs_out_of_bounds env_obs_bounds env.values fail)
 conformance_expect(nondeterministic_reset env_nondet_reset env.determinism fail)
@@ -55,8 +77,24 @@ conformance_expect(actions_not_clipped env_no_clip env.actions fail)
 conformance_expect(shared_state env_shared_state env.isolation fail)
 conformance_expect(bad_restore env_bad_restore env.save_restore fail)
 conformance_expect(no_truncation env_no_truncate env.episode fail)
+conformance_expect(shipped_id env_shipped_id library.descriptors fail
+  REASON "component id 'env.highway' is already provided by " "/hilorl_highway.so on the plugin search path")
+conformance_expect(control_optional_functions_null env_optional_null - pass)
+conformance_expect(render_flag_without_function env_render_flag env.spec fail
+  REASON "env.point_broken: declares HLR_ENV_CAN_RENDER but render_svg is NULL")
+conformance_expect(save_flag_without_function env_save_flag env.spec fail
+  REASON "env.point_broken: declares HLR_ENV_CAN_SAVE but save_state or restore_state is NULL")
+conformance_expect(render_unsupported env_render env.render fail REASON "render_svg(NULL, 0) returned HLR_ERR_UNSUPPORTED")
 conformance_expect(initiation_without_function env_initiation env.initiation fail)
 conformance_expect(predicates_out_of_range pred_range predicates.range fail)
+conformance_expect(control_env_predicates env_progress_ok - pass)
+# 1.5 only on observations the environment produces (t exactly on an edge): found by rollouts.
+conformance_expect(predicates_out_of_range_in_rollouts env_pred_edge predicates.range fail
+  REASON "predicate 0 (t>=0.25) = 1.5, outside [0, 1]" "step 5 of an episode of env.point_broken" "t = 0.25")
+conformance_expect(predicates_source_out_of_range env_pred_source predicates.describe fail
+  REASON "predicate 0 (t>=0.25): source feature 3 >= observation dim 3")
+conformance_expect(predicates_source_out_of_range_in_range env_pred_source predicates.range fail
+  REASON "predicate 0 (t>=0.25): source feature 3 >= observation dim 3" "env.point_broken")
 conformance_expect(predicates_batch_mismatch pred_batch predicates.batch fail)
 conformance_expect(policy_bad_blob_check policy_bad_blob policy.bad_blobs fail)
 conformance_expect(policy_out_of_bounds policy_bounds policy.bounds fail)

@@ -46,6 +46,7 @@ typedef struct hlr_step_result {
   double reward;
 } hlr_step_result;
 
+/* Every function is required unless marked Optional. */
 typedef struct hlr_env_api {
   uint32_t struct_size;
   /* Destroy the instance. Never fails. */
@@ -63,21 +64,26 @@ typedef struct hlr_env_api {
   /* The metrics of the current episode so far (metric_count entries). */
   hlr_status (*metrics)(void* self, double* out);
   /* Skill start states: like reset, but the episode starts where skill `skill` begins
-   * (e.g. "grab" starts with the open gripper around the cube). */
+   * (e.g. "grab" starts with the open gripper around the cube). Required even with no skills
+   * (then every index is out of range: an error). */
   hlr_status (*skill_reset)(void* self, uint32_t skill, uint64_t seed, double* obs);
   /* Skill reward and done test for the transition of the last step (shaped reward of skill
    * `skill`, and whether the skill has achieved its goal). */
   hlr_status (*skill_status)(void* self, uint32_t skill, double* reward, uint32_t* done);
   /* Optional (HLR_ENV_CAN_SAVE): serialise the full state (two-call idiom: with size too small,
-   * writes the needed size to *size and returns HLR_ERR_BUFFER_TOO_SMALL). */
+   * writes the needed size to *size and returns HLR_ERR_BUFFER_TOO_SMALL), and restore it.
+   * Both may be NULL when the spec does not declare HLR_ENV_CAN_SAVE; with the flag both are
+   * required (the host refuses an environment that declares it without them). */
   hlr_status (*save_state)(void* self, uint8_t* buffer, uint64_t capacity, uint64_t* size);
   hlr_status (*restore_state)(void* self, const uint8_t* buffer, uint64_t size);
-  /* Optional (HLR_ENV_CAN_RENDER): the current frame as an SVG document (two-call idiom). */
+  /* Optional (HLR_ENV_CAN_RENDER): the current frame as an SVG document (two-call idiom). May be
+   * NULL when the spec does not declare HLR_ENV_CAN_RENDER; required with it. */
   hlr_status (*render_svg)(void* self, char* buffer, uint64_t capacity, uint64_t* size);
   /* Optional (HLR_ENV_HAS_INITIATION; ABI 1.1, read only when struct_size covers it): the skills'
    * initiation sets in the current state (the options framework's I). Writes skill_count entries,
    * 1 = the skill may start now, 0 = not; at least one is 1. The planner's decision is taken
-   * among the available skills only. Without the flag every skill is available everywhere. */
+   * among the available skills only. Without the flag every skill is available everywhere and
+   * this may be NULL; with it, it is required. */
   hlr_status (*skill_available)(void* self, uint32_t* available);
 } hlr_env_api;
 

@@ -33,6 +33,7 @@ typedef struct hlr_planner_schedule {
 #define HLR_SCHEDULE_EPOCH 0u     /* one training epoch ended; `succeeded` says whether it met its goal */
 #define HLR_SCHEDULE_RESTART 1u   /* restart the schedule from its initial values */
 
+/* Every function is required. */
 typedef struct hlr_planner_api {
   uint32_t struct_size;
   void (*destroy)(void* self);

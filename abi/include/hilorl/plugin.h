@@ -40,8 +40,8 @@ typedef struct hlr_component {
   /* Every config key with its default value, as a JSON object (the resolved config of an
    * instance created from "{}"). */
   const char* default_config_json;
-  hlr_create_fn create;
-  /* The function table for instances: const hlr_env_api*, const hlr_predicates_api*,
+  hlr_create_fn create;      /* required */
+  /* Required: the function table for instances: const hlr_env_api*, const hlr_predicates_api*,
    * const hlr_policy_api* or const hlr_planner_api*, according to `kind`. */
   const void* api;
 } hlr_component;

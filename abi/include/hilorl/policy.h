@@ -22,6 +22,7 @@ typedef struct hlr_policy_stats {
   double q_mean;
 } hlr_policy_stats;
 
+/* Every function is required unless marked Optional. */
 typedef struct hlr_policy_api {
   uint32_t struct_size;
   void (*destroy)(void* self);
@@ -35,7 +36,7 @@ typedef struct hlr_policy_api {
   /* One transition for the learner (copied). */
   hlr_status (*observe)(void* self, const double* obs, const double* action, double reward,
                         const double* next_obs, uint32_t terminated);
-  /* Called at the start of each episode (resets exploration noise state). May be NULL. */
+  /* Optional (may be NULL): called at the start of each episode (resets exploration noise state). */
   hlr_status (*episode_start)(void* self);
   /* Up to n learning updates (fewer during warm-up); statistics into `out`. */
   hlr_status (*update)(void* self, uint32_t n, hlr_policy_stats* out);

@@ -18,6 +18,7 @@ typedef struct hlr_predicate_info {
   const uint32_t* sources;
 } hlr_predicate_info;
 
+/* Every function is required. */
 typedef struct hlr_predicates_api {
   uint32_t struct_size;
   void (*destroy)(void* self);

@@ -5,6 +5,8 @@
  *  - Every struct that may grow starts with `struct_size` (set by whoever fills it); readers
  *    never read past it, so new fields are only ever appended (minor version bump).
  *  - Output buffers are allocated by the caller; nothing is freed across the boundary.
+ *  - Function tables: every function pointer is required (non-NULL) unless its comment says
+ *    "Optional", and then the comment says when it may be NULL.
  *  - Strings are UTF-8, NUL-terminated. A `const char*` returned by a plugin stays valid for the
  *    lifetime of the object it came from unless the function says otherwise.
  *  - Status codes are int32_t; 0 is success. After a failure, `last_error(self)` returns a message

@@ -3,7 +3,10 @@
  * one defect. The kit must pass the unbroken build and catch each defect in the right check.
  *
  * The point (x, y) in [-1, 1]^2 moves by 0.1 * action per step; obs = (x, y, t / max_steps);
- * reward = -|p|; no termination, truncated at max_steps; save / restore supported. */
+ * reward = -|p|; no termination, truncated at max_steps; save / restore and an SVG frame
+ * supported (built with OPTIONAL_NULL, not a defect: neither, and their functions NULL).
+ * Built with WITH_PROGRESS_PREDICATES, the plugin also has a predicate generator over this space
+ * (predicates.progress, below), with its own defects. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -60,6 +63,15 @@ static void write_obs(const point_state* s, double* obs) {
 #endif
 }
 
+#ifdef BROKEN_SHIPPED_ID
+#define POINT_ID "env.highway" /* the defect: the id of a shipped environment */
+#else
+#define POINT_ID "env.point_broken"
+#endif
+
+/* The optional functions some builds leave out of the table. */
+#define UNUSED_IN_SOME_BUILDS __attribute__((unused))
+
 static hlr_status set_error(point_env* e, hlr_status st, const char* msg) {
   snprintf(e->error, sizeof e->error, "%s", msg);
   return st;
@@ -76,7 +88,11 @@ static hlr_status pt_get_spec(void* self, hlr_env_spec* out) {
   s.observation = (hlr_box){sizeof(hlr_box), 3, obs_low, obs_high, obs_names};
   s.action = (hlr_box){sizeof(hlr_box), 2, act_low, act_high, act_names};
   s.max_episode_steps = MAX_STEPS;
-  s.flags = HLR_ENV_CAN_SAVE;
+#ifdef OPTIONAL_NULL
+  s.flags = 0; /* not a defect: no capabilities, and their functions left NULL */
+#else
+  s.flags = HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER;
+#endif
 #ifdef BROKEN_INITIATION
   s.flags |= HLR_ENV_HAS_INITIATION; /* the defect: declared, but the table has no skill_available */
 #endif
@@ -168,7 +184,7 @@ static hlr_status pt_skill_status(void* self, uint32_t skill, double* reward, ui
 
 /* Blob: magic, x, y, t, running. */
 #define BLOB_SIZE (4 + 8 + 8 + 4 + 4)
-static hlr_status pt_save(void* self, uint8_t* buf, uint64_t cap, uint64_t* size) {
+static hlr_status UNUSED_IN_SOME_BUILDS pt_save(void* self, uint8_t* buf, uint64_t cap, uint64_t* size) {
   point_env* e = (point_env*)self;
   uint32_t magic = MAGIC;
   if (size) *size = BLOB_SIZE;
@@ -180,7 +196,7 @@ static hlr_status pt_save(void* self, uint8_t* buf, uint64_t cap, uint64_t* size
   memcpy(buf + 24, &STATE(e).running, 4);
   return HLR_OK;
 }
-static hlr_status pt_restore(void* self, const uint8_t* buf, uint64_t size) {
+static hlr_status UNUSED_IN_SOME_BUILDS pt_restore(void* self, const uint8_t* buf, uint64_t size) {
   point_env* e = (point_env*)self;
   uint32_t magic = 0;
   if (!buf || size != BLOB_SIZE) return set_error(e, HLR_ERR_CORRUPT, "restore_state: wrong blob size");
@@ -199,39 +215,155 @@ static hlr_status pt_restore(void* self, const uint8_t* buf, uint64_t size) {
   STATE(e) = s;
   return HLR_OK;
 }
-static hlr_status pt_render(void* self, char* buf, uint64_t cap, uint64_t* size) {
+static hlr_status UNUSED_IN_SOME_BUILDS pt_render(void* self, char* buf, uint64_t cap, uint64_t* size) {
+  point_env* e = (point_env*)self;
+#ifdef BROKEN_RENDER
   (void)buf, (void)cap, (void)size;
-  return set_error((point_env*)self, HLR_ERR_UNSUPPORTED, "render is not supported");
+  return set_error(e, HLR_ERR_UNSUPPORTED, "render is not supported"); /* the defect: yet the flag is declared */
+#else
+  char svg[256];
+  int n = snprintf(svg, sizeof svg,
+                   "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"-1 -1 2 2\"><circle cx=\"%.4f\" cy=\"%.4f\" r=\"0.05\"/></svg>",
+                   STATE(e).x, -STATE(e).y);
+  if (n < 0 || (size_t)n >= sizeof svg) return set_error(e, HLR_ERR_INTERNAL, "render_svg: frame too long");
+  if (size) *size = (uint64_t)n + 1;
+  if (!buf || cap < (uint64_t)n + 1) return set_error(e, HLR_ERR_BUFFER_TOO_SMALL, "render_svg: buffer too small");
+  memcpy(buf, svg, (size_t)n + 1);
+  return HLR_OK;
+#endif
 }
+
+/* The optional functions, present unless a build leaves them out. */
+#if defined(OPTIONAL_NULL) || defined(BROKEN_SAVE_FLAG)
+#define RESTORE_FN NULL /* BROKEN_SAVE_FLAG's defect: HLR_ENV_CAN_SAVE declared without restore_state */
+#else
+#define RESTORE_FN pt_restore
+#endif
+#if defined(OPTIONAL_NULL) || defined(BROKEN_RENDER_FLAG)
+#define RENDER_FN NULL /* BROKEN_RENDER_FLAG's defect: HLR_ENV_CAN_RENDER declared without render_svg */
+#else
+#define RENDER_FN pt_render
+#endif
+#ifdef OPTIONAL_NULL
+#define SAVE_FN NULL
+#else
+#define SAVE_FN pt_save
+#endif
 
 static const hlr_env_api pt_api = {sizeof(hlr_env_api), pt_destroy,     pt_last_error,   pt_get_spec,
                                    pt_reset,            pt_step,        pt_metrics,      pt_skill_reset,
-                                   pt_skill_status,     pt_save,        pt_restore,      pt_render,
+                                   pt_skill_status,     SAVE_FN,        RESTORE_FN,      RENDER_FN,
                                    NULL};
 
 /* Accepts "{}" and the defaults only (the host resolves every config to the full defaults). */
-static hlr_status pt_create(const char* config, const hlr_host* host, void** self, char* error, uint32_t cap) {
-  (void)host;
-  *self = NULL;
+static hlr_status parse_empty_config(const char* config, const char* who, char* error, uint32_t cap) {
   const char* p = config ? config : "";
   while (*p == ' ' || *p == '\n' || *p == '\t') ++p;
   if (*p != '{') {
-    if (error && cap) snprintf(error, cap, "env.point_broken: config is not a JSON object");
+    if (error && cap) snprintf(error, cap, "%s: config is not a JSON object", who);
     return HLR_ERR_INVALID_ARGUMENT;
   }
   for (++p; *p == ' ' || *p == '\n' || *p == '\t'; ++p) {
   }
   if (*p != '}') {
-    if (error && cap) snprintf(error, cap, "env.point_broken: unknown config key in '%s' (no keys are accepted)", config);
+    if (error && cap) snprintf(error, cap, "%s: unknown config key in '%s' (no keys are accepted)", who, config);
     return HLR_ERR_INVALID_ARGUMENT;
   }
+  return HLR_OK;
+}
+
+static hlr_status pt_create(const char* config, const hlr_host* host, void** self, char* error, uint32_t cap) {
+  (void)host;
+  *self = NULL;
+  hlr_status st = parse_empty_config(config, POINT_ID, error, cap);
+  if (st != HLR_OK) return st;
   *self = calloc(1, sizeof(point_env));
   return *self ? HLR_OK : HLR_ERR_INTERNAL;
 }
 
-static const hlr_component components[] = {{sizeof(hlr_component), HLR_KIND_ENV, "env.point_broken",
+#ifdef WITH_PROGRESS_PREDICATES
+/* predicates.progress (built with WITH_PROGRESS_PREDICATES): "t >= e" for the edges 1/4, 1/2,
+ * 3/4 of the feature named "t", so it binds only to the point's own space. Two defects:
+ *   BROKEN_PRED_EDGE    t exactly on an edge counts for both sides: 1.5. Random points of the
+ *                       box never hit an edge; the point's own episodes do (t = 5/20 at step 5).
+ *   BROKEN_PRED_SOURCE  the source feature is off by one: t + 1, past the end of the space. */
+#define EDGES 3u
+static const double edges[EDGES] = {0.25, 0.5, 0.75};
+static const char* const edge_ids[EDGES] = {"t>=0.25", "t>=0.5", "t>=0.75"};
+static const char* const edge_texts[EDGES] = {"t is at least 1/4", "t is at least 1/2", "t is at least 3/4"};
+
+typedef struct progress {
+  uint32_t dim, t, bound;
+  uint32_t source;
+  char error[160];
+} progress;
+
+static void pr_destroy(void* self) { free(self); }
+static const char* pr_last_error(void* self) { return ((progress*)self)->error; }
+static hlr_status pr_bind(void* self, const hlr_box* b) {
+  progress* p = (progress*)self;
+  for (uint32_t i = 0; i < b->dim; ++i)
+    if (b->names[i] && strcmp(b->names[i], "t") == 0) {
+      p->dim = b->dim, p->t = i, p->bound = 1;
+#ifdef BROKEN_PRED_SOURCE
+      p->source = i + 1; /* the defect: off by one */
+#else
+      p->source = i;
+#endif
+      return HLR_OK;
+    }
+  snprintf(p->error, sizeof p->error, "predicates.progress: bind: the space has no feature named 't'");
+  return HLR_ERR_INVALID_ARGUMENT;
+}
+static uint32_t pr_count(void* self) { return ((progress*)self)->bound ? EDGES : 0u; }
+static hlr_status pr_describe(void* self, uint32_t i, hlr_predicate_info* out) {
+  progress* p = (progress*)self;
+  if (!p->bound || i >= EDGES) {
+    snprintf(p->error, sizeof p->error, "predicates.progress: describe: index %u out of range", i);
+    return HLR_ERR_INVALID_ARGUMENT;
+  }
+  out->id = edge_ids[i];
+  out->text = edge_texts[i];
+  out->source_count = 1;
+  out->sources = &p->source;
+  return HLR_OK;
+}
+static hlr_status pr_evaluate(void* self, uint32_t batch, const double* obs, double* out) {
+  progress* p = (progress*)self;
+  if (!p->bound) return HLR_ERR_STATE;
+  for (uint32_t r = 0; r < batch; ++r)
+    for (uint32_t k = 0; k < EDGES; ++k) {
+      double t = obs[(size_t)r * p->dim + p->t];
+      double v = t >= edges[k] ? 1.0 : 0.0;
+#ifdef BROKEN_PRED_EDGE
+      if (t == edges[k]) v += 0.5; /* the defect */
+#endif
+      out[(size_t)r * EDGES + k] = v;
+    }
+  return HLR_OK;
+}
+static const hlr_predicates_api pr_api = {sizeof(hlr_predicates_api), pr_destroy, pr_last_error, pr_bind,
+                                          pr_count, pr_describe, pr_evaluate};
+static hlr_status pr_create(const char* config, const hlr_host* host, void** self, char* error, uint32_t cap) {
+  (void)host;
+  *self = NULL;
+  hlr_status st = parse_empty_config(config, "predicates.progress", error, cap);
+  if (st != HLR_OK) return st;
+  *self = calloc(1, sizeof(progress));
+  return *self ? HLR_OK : HLR_ERR_INTERNAL;
+}
+#endif
+
+static const hlr_component components[] = {{sizeof(hlr_component), HLR_KIND_ENV, POINT_ID,
                                             "A point in a box; built with one deliberate defect (or none).", "{}",
-                                            pt_create, &pt_api}};
+                                            pt_create, &pt_api}
+#ifdef WITH_PROGRESS_PREDICATES
+                                           ,
+                                           {sizeof(hlr_component), HLR_KIND_PREDICATES, "predicates.progress",
+                                            "Has the point's episode reached 1/4, 1/2, 3/4 of its steps?", "{}",
+                                            pr_create, &pr_api}
+#endif
+};
 
 HLR_EXPORT const hlr_plugin hlr_plugin_entry = {sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "point-broken", "1.0.0",
-                                                NULL, NULL, 1, components};
+                                                NULL, NULL, sizeof components / sizeof components[0], components};
