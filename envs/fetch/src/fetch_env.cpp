@@ -86,8 +86,9 @@ sdk::EnvSpec FetchEnv::spec() const {
   sdk::EnvSpec s;
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> lo(obs::kDim, -inf), hi(obs::kDim, inf);
-  lo[obs::kFingerLeft] = lo[obs::kFingerRight] = 0.0;
-  hi[obs::kFingerLeft] = hi[obs::kFingerRight] = scene::kFingerTravel;
+  // The travel 0 .. 0.05 m, widened by the solver's error at the stops (task.hpp).
+  lo[obs::kFingerLeft] = lo[obs::kFingerRight] = -scene::kFingerObsMargin;
+  hi[obs::kFingerLeft] = hi[obs::kFingerRight] = scene::kFingerTravel + scene::kFingerObsMargin;
   lo[obs::kGoalDistance] = 0.0;
   lo[obs::kWasLifted] = 0.0, hi[obs::kWasLifted] = 1.0;
   s.observation = sdk::Box(lo, hi, std::vector<std::string>(kObservationNames, kObservationNames + obs::kDim));

@@ -324,7 +324,10 @@ void FetchTask::observe(double* o) const {
   o[0] = g.x, o[1] = g.y, o[2] = g.z;
   o[3] = cube.pos.x, o[4] = cube.pos.y, o[5] = cube.pos.z;
   o[6] = cube.pos.x - g.x, o[7] = cube.pos.y - g.y, o[8] = cube.pos.z - g.z;
-  o[9] = finger(0), o[10] = finger(1);
+  // Within the declared bounds whatever the solver does (see kFingerObsMargin); the clamp only
+  // guards against configs that push harder than measured, so the usual numbers are unchanged.
+  constexpr double lo = -scene::kFingerObsMargin, hi = scene::kFingerTravel + scene::kFingerObsMargin;
+  o[9] = clampd(finger(0), lo, hi), o[10] = clampd(finger(1), lo, hi);
   quat_to_gym_euler(cube.rot, o + 11);
   o[14] = (cube.linvel.x - palm.linvel.x) * dt, o[15] = (cube.linvel.y - palm.linvel.y) * dt,
   o[16] = (cube.linvel.z - palm.linvel.z) * dt;

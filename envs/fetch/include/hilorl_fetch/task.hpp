@@ -68,6 +68,10 @@ inline constexpr double kTableTop = 0.4;
 inline constexpr Vec3 kTableCentre{1.3, 0.75, 0.2}, kTableHalf{0.25, 0.35, 0.2};
 inline constexpr Vec3 kGripStart{1.342, 0.749, 0.555};
 inline constexpr double kFingerTravel = 0.05;        // each finger: 0 (closed) .. 0.05 m
+// The solver holds a finger at its stops only up to a small error (measured under bang-bang
+// commands: Bullet 2e-4 m, ODE 1.1e-3 m past a stop), so the observed opening is declared over
+// the travel widened by this margin, and clamped to it.
+inline constexpr double kFingerObsMargin = 0.005;
 inline constexpr Vec3 kFingerHalf{0.02, 0.005, 0.03};  // pads 4 cm wide, 2.5 cm below the palm gap
 inline constexpr double kFingerCentreAboveGrip = 0.0175;  // fingertips 1.25 cm below the grip point
 inline constexpr Vec3 kPalmHalf{0.025, 0.065, 0.01};
