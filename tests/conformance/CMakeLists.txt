@@ -110,9 +110,14 @@ set_tests_properties(conformance_junit_report PROPERTIES LABELS conformance TIME
 add_test(NAME conformance_check_names COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_usage.sh ${_kit} "${_dir}")
 set_tests_properties(conformance_check_names PROPERTIES LABELS conformance TIMEOUT 120)
 
-# Every plugin the project ships (whatever is in the plugin folder when the test runs) passes.
-add_test(NAME conformance_shipped_plugins COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_shipped.sh ${_kit}
-  "${HILORL_PLUGIN_OUTPUT_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/shipped")
-set_tests_properties(conformance_shipped_plugins PROPERTIES LABELS conformance TIMEOUT 600)
+# Every plugin the project ships (whatever is in the plugin folder when the test runs) passes,
+# with several seeds: the fixed 1, 2, 3 and one drawn afresh on every run (printed in the test's
+# output for replay), so the randomised checks keep exploring. One test per seed, so ctest -j
+# runs them side by side.
+foreach(_seed 1 2 3 random)
+  add_test(NAME conformance_shipped_plugins_seed_${_seed} COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_shipped.sh ${_kit}
+    "${HILORL_PLUGIN_OUTPUT_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/shipped" ${_seed})
+  set_tests_properties(conformance_shipped_plugins_seed_${_seed} PROPERTIES LABELS conformance TIMEOUT 600)
+endforeach()
 
 # The installed kit over the third-party example plugin: tests/foundation's install_and_third_party_plugin.
