@@ -121,9 +121,10 @@ class FetchExpertPredicates final : public hilorl::sdk::Predicates {
   bool bound_ = false;
 };
 
-const char* const kScriptedDefaults = R"({"gain": 15.0, "hover": 0.06, "lift_extra": 0.04})";
+const char* const kScriptedDefaults = R"({"gain": 15.0, "hover": 0.06, "lift_extra": 0.04, "phase": "all"})";
 
-// The scripted controller as a policy (it learns nothing): a reference for rollouts and tests.
+// The scripted controller as a policy (it learns nothing): a reference for rollouts and tests,
+// and with a `phase` one perfect option per skill, for a planner over perfect options.
 class FetchScriptedPolicy final : public hilorl::sdk::Policy {
  public:
   FetchScriptedPolicy(const hilorl::sdk::Config& cfg, hilorl::sdk::Host) : id_(cfg.id()) {
@@ -132,6 +133,11 @@ class FetchScriptedPolicy final : public hilorl::sdk::Policy {
     p_.lift_extra = cfg.get<double>("lift_extra");
     const std::string bad = invalid(p_);
     if (!bad.empty()) throw Error(HLR_ERR_INVALID_ARGUMENT, id_ + "." + bad);
+    try {
+      phase_ = hilorl::fetch::parse_phase(cfg.get<std::string>("phase"));
+    } catch (const std::invalid_argument& e) {
+      throw Error(HLR_ERR_INVALID_ARGUMENT, id_ + ".phase: " + e.what());
+    }
   }
   // The first parameter out of range, with its rule, or "".
   static std::string invalid(const hilorl::fetch::ScriptedParams& p) {
@@ -152,9 +158,10 @@ class FetchScriptedPolicy final : public hilorl::sdk::Policy {
   }
   void act(uint32_t batch, const double* obs, bool, double* action) override {
     if (!bound_) throw Error(HLR_ERR_STATE, id_ + ": act before bind");
-    for (uint32_t b = 0; b < batch; ++b) hilorl::fetch::scripted_action(ix_, p_, obs + size_t(b) * dim_, action + size_t(b) * 4);
+    for (uint32_t b = 0; b < batch; ++b) hilorl::fetch::scripted_action(ix_, p_, obs + size_t(b) * dim_, action + size_t(b) * 4, phase_);
   }
   void observe(const double*, const double*, double, const double*, bool) override {}
+  // Fixed: no update, zero updates reported (pre-training and joint training leave it as it is).
   hlr_policy_stats update(uint32_t) override {
     hlr_policy_stats s{};
     s.critic_loss = s.actor_loss = s.q_mean = std::nan("");
@@ -163,24 +170,38 @@ class FetchScriptedPolicy final : public hilorl::sdk::Policy {
   std::vector<uint8_t> save(uint32_t) const override {
     hilorl::sdk::Writer w;
     w.put<uint32_t>(0x50435446u);  // "FTCP"
-    w.put<uint32_t>(1);
+    w.put<uint32_t>(2);
     w.put(p_.gain), w.put(p_.hover), w.put(p_.lift_extra);
+    w.put_string(hilorl::fetch::phase_name(phase_));
     return w.bytes;
   }
   void load(const uint8_t* data, uint64_t size) override {
     hilorl::sdk::Reader r(data, size, id_ + " state");
-    r.expect_magic(0x50435446u, 1);
+    // Version 2 added the phase; 1 (the whole controller) still reads.
+    if (r.get<uint32_t>() != 0x50435446u) r.fail("not a blob of this component (bad magic)");
+    const uint32_t version = r.get<uint32_t>();
+    if (version < 1 || version > 2) r.fail("unsupported format version " + std::to_string(version) + " (1 or 2)");
     hilorl::fetch::ScriptedParams p;
     p.gain = r.get<double>(), p.hover = r.get<double>(), p.lift_extra = r.get<double>();
+    hilorl::fetch::ScriptedPhase phase = hilorl::fetch::ScriptedPhase::all;  // version 1: the whole controller
+    if (version >= 2) {
+      try {
+        phase = hilorl::fetch::parse_phase(r.get_string());
+      } catch (const std::invalid_argument& e) {
+        r.fail(e.what());
+      }
+    }
     r.expect_end();
     const std::string bad = invalid(p);
     if (!bad.empty()) r.fail("bad parameters: " + bad);
     p_ = p;
+    phase_ = phase;
   }
 
  private:
   std::string id_;
   hilorl::fetch::ScriptedParams p_;
+  hilorl::fetch::ScriptedPhase phase_ = hilorl::fetch::ScriptedPhase::all;
   hilorl::fetch::ScriptedIndex ix_;
   uint32_t dim_ = 0;
   bool bound_ = false;
@@ -194,7 +215,10 @@ const hlr_component kComponents[] = {
         kExpertDefaults),
     hilorl::sdk::policy_component<FetchScriptedPolicy>(
         "policy.fetch_scripted",
-        "A scripted Fetch pick-and-place controller (above the cube, open, descend, close, lift, carry).",
+        "A scripted Fetch pick-and-place controller (above the cube, open, descend, close, lift, carry). "
+        "phase: 'all' (the whole task) or one skill ('approach', 'grab', 'lift', 'reach'), which does only "
+        "that part and stands still outside it: a perfect option. Fixed: update() changes nothing and "
+        "reports zero updates.",
         kScriptedDefaults)};
 
 }  // namespace

@@ -435,6 +435,63 @@ TEST_P(FetchEnvTest, SkillStartStatesAndDoneTests) {
   EXPECT_EQ(env->api->skill_status(env->self, 4, &reward, &done), HLR_ERR_INVALID_ARGUMENT);
 }
 
+// policy.fetch_scripted with a phase is a perfect option: from every start state its skill's
+// skill_reset gives (the preset's chained starts), the phase reaches that skill's done within a
+// volley of the Fetch preset (15 steps; reach, which carries the cube up to 0.5 m, within 40);
+// outside its part it stands still; and the phases hand
+// over to each other along the task (approach, grab, then lift and / or reach).
+TEST_P(FetchEnvTest, ScriptedPhasesArePerfectOptions) {
+  const char* const phases[4] = {"approach", "grab", "lift", "reach"};
+  for (const char* task : {"pick_place", "pick_lift_place"}) {
+    auto env = make(std::string("{\"chained_skill_starts\": true, \"task\": \"") + task + "\"}");
+    std::vector<std::unique_ptr<Policy>> pol;
+    for (const char* ph : phases)
+      pol.push_back(std::make_unique<Policy>(expert(), "policy.fetch_scripted", env->spec,
+                                             std::string("{\"phase\": \"") + ph + "\"}"));
+    // Runs option k until its skill is done (at most `budget` steps); returns the steps taken or
+    // 0 if it was not done.
+    auto run = [&](uint32_t k, uint32_t budget) -> uint32_t {
+      hlr_step_result r{};
+      double a[4], reward = 0;
+      uint32_t done = 0;
+      for (uint32_t s = 1; s <= budget; ++s) {
+        pol[k]->act(env->obs.data(), a);
+        EXPECT_EQ(env->step(a, &r), HLR_OK) << env->error();
+        EXPECT_EQ(env->api->skill_status(env->self, k, &reward, &done), HLR_OK);
+        if (done) return s;
+        if (r.terminated || r.truncated) return 0;
+      }
+      return 0;
+    };
+    for (uint32_t k = 0; k < 4; ++k)
+      for (uint64_t seed = 0; seed < 10; ++seed) {
+        ASSERT_EQ(env->skill_reset(k, seed), HLR_OK) << env->error();
+        EXPECT_GT(run(k, k == 3 ? 40 : 15), 0u) << task << ": " << phases[k] << " from its start, seed " << seed;
+        EXPECT_EQ(env->metric("error"), 0.0);
+      }
+    // Outside its part: grab, lift and reach at the normal start (far from the cube) hold the
+    // gripper and the cube where they are.
+    for (uint32_t k = 1; k < 4; ++k) {
+      ASSERT_EQ(env->reset(3), HLR_OK);
+      const std::vector<double> before = env->obs;
+      EXPECT_EQ(run(k, 5), 0u) << phases[k];
+      for (int i = 0; i < 6; ++i) EXPECT_NEAR(env->obs[i], before[i], 2e-3) << phases[k] << " moved feature " << i;
+    }
+    // Along the task: approach, grab, (lift,) reach, each until its done, complete the episode.
+    const bool composite = std::string(task) != "pick_place";
+    int ok = 0;
+    for (uint64_t seed = 100; seed < 110; ++seed) {
+      ASSERT_EQ(env->reset(seed), HLR_OK);
+      bool chained = run(0, 15) && run(1, 15) && (!composite || run(2, 15)) && run(3, 40);
+      ok += chained && env->metric("success") > 0.5;
+    }
+    EXPECT_EQ(ok, 10) << task;
+  }
+  std::string err;
+  EXPECT_EQ(expert().create("policy.fetch_scripted", R"({"phase": "carry"})", &err), nullptr);
+  EXPECT_NE(err.find("phase"), std::string::npos) << err;
+}
+
 TEST_P(FetchEnvTest, BadInputAndLostCube) {
   auto env = make();
   ASSERT_EQ(env->reset(1), HLR_OK);

@@ -47,7 +47,30 @@ struct ScriptedIndex {
   }
 };
 
-inline void scripted_action(const ScriptedIndex& ix, const ScriptedParams& p, const double* o, double* a) {
+// Which part of the controller acts: all of it (the whole task), or one skill of the task's
+// four (envs/fetch: approach, grab, lift, reach), each doing only its own part perfectly and
+// standing still outside it, so that a planner over the four has to sequence them.
+enum class ScriptedPhase { all, approach, grab, lift, reach };
+
+inline const char* phase_name(ScriptedPhase p) {
+  switch (p) {
+    case ScriptedPhase::approach: return "approach";
+    case ScriptedPhase::grab: return "grab";
+    case ScriptedPhase::lift: return "lift";
+    case ScriptedPhase::reach: return "reach";
+    default: return "all";
+  }
+}
+
+inline ScriptedPhase parse_phase(const std::string& s) {
+  for (ScriptedPhase p : {ScriptedPhase::all, ScriptedPhase::approach, ScriptedPhase::grab, ScriptedPhase::lift,
+                          ScriptedPhase::reach})
+    if (s == phase_name(p)) return p;
+  throw std::invalid_argument("unknown phase '" + s + "' (all, approach, grab, lift, reach)");
+}
+
+inline void scripted_action(const ScriptedIndex& ix, const ScriptedParams& p, const double* o, double* a,
+                            ScriptedPhase phase = ScriptedPhase::all) {
   const double* g = o + ix.grip;
   const double* obj = o + ix.object;
   const double* goal = o + ix.goal;
@@ -63,10 +86,42 @@ inline void scripted_action(const ScriptedIndex& ix, const ScriptedParams& p, co
     a[2] = std::clamp(p.gain * tz, -1.0, 1.0);
     a[3] = grip_cmd;
   };
+  // Outside its part a phase holds the gripper where it is, fingers as they are (a[3] maps to
+  // each finger's opening 0.05 (a[3] + 1) / 2).
+  auto stand_still = [&] { drive(0, 0, 0, std::clamp(0.5 * (dl + dr) / 0.025 - 1.0, -1.0, 1.0)); };
   const bool fingers_in = dl < 0.045 && dr < 0.045;
   const bool closed_on_nothing = dl < 0.004 && dr < 0.004;
   const bool settled = 0.5 * (vl + vr) > -2e-3;  // not closing faster than 5 cm/s
-  if (fingers_in && !closed_on_nothing && dist < 0.03 && settled) {
+  const bool on_cube = fingers_in && !closed_on_nothing && dist < 0.03;
+  const bool centred = dxy < 0.005 && std::abs(rel[2]) < 0.004;
+  switch (phase) {
+    case ScriptedPhase::approach:
+      // Open and bring the pads level with the cube centre; never close. A held cube is let go
+      // in place first (moving would drag it).
+      if (fingers_in && dist < 0.03) return drive(0, 0, 0, 1);
+      if (dxy < 0.01 && rel[2] < 0.004) {
+        if (dl < 0.04 || dr < 0.04) return drive(rel[0], rel[1], 0, 1);  // open fully before descending
+        return drive(rel[0], rel[1], rel[2], 1);
+      }
+      return drive(rel[0], rel[1], rel[2] + p.hover, 1);
+    case ScriptedPhase::grab:
+      // Around the cube: centre with open fingers, then close and keep squeezing, centred.
+      if (on_cube) return drive(rel[0], rel[1], rel[2], -1);
+      if (!fingers_in && dist < 0.03) return drive(rel[0], rel[1], rel[2], centred ? -1 : 1);
+      return stand_still();
+    case ScriptedPhase::lift:
+    case ScriptedPhase::reach:
+      if (!on_cube) return stand_still();
+      if (!settled) return drive(rel[0], rel[1], rel[2], -1);  // still closing: stay centred
+      // lift raises the cube above the lift height; reach carries it to the goal, lifting it
+      // first as the whole controller does.
+      if (phase == ScriptedPhase::lift || o[ix.was_lifted] < 0.5)
+        return drive(0, 0, o[ix.lift_height] + p.lift_extra - obj[2], -1);
+      return drive(goal[0] - obj[0], goal[1] - obj[1], goal[2] - obj[2], -1);
+    case ScriptedPhase::all:
+      break;
+  }
+  if (on_cube && settled) {
     // Holding: lift first, then carry the object to the goal.
     if (o[ix.was_lifted] < 0.5) {
       drive(0, 0, o[ix.lift_height] + p.lift_extra - obj[2], -1);
@@ -75,7 +130,7 @@ inline void scripted_action(const ScriptedIndex& ix, const ScriptedParams& p, co
     drive(goal[0] - obj[0], goal[1] - obj[1], goal[2] - obj[2], -1);
     return;
   }
-  if (fingers_in && !closed_on_nothing && dist < 0.03) {
+  if (on_cube) {
     drive(rel[0], rel[1], rel[2], -1);  // closing: stay centred
     return;
   }
@@ -83,7 +138,7 @@ inline void scripted_action(const ScriptedIndex& ix, const ScriptedParams& p, co
     drive(0, 0, p.hover, 1);  // missed: open and back off upwards
     return;
   }
-  if (dxy < 0.005 && std::abs(rel[2]) < 0.004) {
+  if (centred) {
     drive(rel[0], rel[1], rel[2], -1);  // at the centre: close
     return;
   }
