@@ -1,5 +1,6 @@
 #include "hilorl/core/hierarchy.hpp"
 
+#include <algorithm>
 #include <regex>
 
 #include "hilorl/core/rng.hpp"
@@ -11,6 +12,30 @@ void Worker::predicates(const double* obs, double* out) {
     g->evaluate(1, obs, out);
     out += g->count();
   }
+}
+
+OptionPolicy option_policy(const nlohmann::json& cfg, const std::vector<std::string>& skills, uint32_t skill) {
+  const nlohmann::json& opts = cfg["options"];
+  std::string known;
+  for (const auto& s : skills) known += (known.empty() ? "" : ", ") + s;
+  for (const auto& [name, entry] : opts.items()) {
+    const std::string key = "options." + name;
+    if (std::find(skills.begin(), skills.end(), name) == skills.end())
+      throw Error("config key '" + key + "': " + cfg["env"]["id"].get<std::string>() + " has no skill '" + name +
+                  "' (" + known + ")");
+    if (!entry.is_object()) throw Error("config key '" + key + "': expected an object {\"id\", \"config\"}, got " + entry.dump());
+    for (const auto& [k, v] : entry.items()) {
+      if (k != "id" && k != "config") throw Error("unknown config key '" + key + "." + k + "' (id, config)");
+      if (k == "id" && !v.is_string()) throw Error("config key '" + key + ".id': expected a string, got " + v.dump());
+      if (k == "config" && !v.is_object()) throw Error("config key '" + key + ".config': expected an object, got " + v.dump());
+    }
+  }
+  OptionPolicy p{cfg["policy"]["id"], cfg["policy"]["config"]};
+  const auto it = opts.find(skills.at(skill));
+  if (it == opts.end()) return p;
+  if (it->contains("id") && (*it)["id"] != p.id) p.id = (*it)["id"], p.config = nlohmann::json::object();
+  if (it->contains("config")) p.config.update((*it)["config"], true);
+  return p;
 }
 
 std::unique_ptr<Worker> Hierarchy::make_worker(const Registry& reg, const nlohmann::json& cfg, uint64_t seed,
@@ -38,9 +63,12 @@ std::unique_ptr<Worker> Hierarchy::make_worker(const Registry& reg, const nlohma
   if (n_preds == 0) throw Error("predicates: the generators produce no predicates");
   w->planner = std::make_unique<Planner>(reg.get(cfg["planner"]["id"], HLR_KIND_PLANNER), cfg["planner"]["config"].dump(),
                                          host, n_preds, spec.skill_count, Rng::derive(seed, 2));
-  for (uint32_t k = 0; k < spec.skill_count; ++k)
-    w->options.push_back(std::make_unique<Policy>(reg.get(cfg["policy"]["id"], HLR_KIND_POLICY), cfg["policy"]["config"].dump(),
-                                                  host, spec.observation, spec.action, Rng::derive(seed, 100 + k)));
+  const std::vector<std::string> skills = w->env->skill_names();
+  for (uint32_t k = 0; k < spec.skill_count; ++k) {
+    const OptionPolicy op = option_policy(cfg, skills, k);
+    w->options.push_back(std::make_unique<Policy>(reg.get(op.id, HLR_KIND_POLICY), op.config.dump(), host,
+                                                  spec.observation, spec.action, Rng::derive(seed, 100 + k)));
+  }
   return w;
 }
 

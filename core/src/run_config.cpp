@@ -14,6 +14,7 @@ const json& run_defaults() {
     "predicates": [{"id": "predicates.interval", "config": "env-default"}],
     "planner": {"id": "planner.dlm", "config": {}},
     "policy": {"id": "policy.ddpg", "config": {}},
+    "options": {},
     "volley": 4,
     "volley_ends_at_done": false,
     "pretrain": {
@@ -123,7 +124,7 @@ void check_kind(const json& def, const json& value, const std::string& path) {
 // component's "config" is merged deeply without checks (the component validates it) and is
 // reset when the component's id changes; select's bounds are merged without checks too (the
 // trainer checks them); lists and scalars are replaced, by values of the same kind.
-void merge(json& base, const json& over, const std::string& where, bool free_form = false) {
+void merge(json& base, const json& over, const std::string& where, bool free_form = false, bool top = true) {
   if (!over.is_object()) throw Error(where + ": expected a JSON object, got " + std::string(over.type_name()));
   // Another component in a slot: the config meant for the one it replaces does not apply.
   if (!free_form && over.contains("id") && base.contains("id") && base.contains("config") && over["id"] != base["id"])
@@ -138,9 +139,11 @@ void merge(json& base, const json& over, const std::string& where, bool free_for
     }
     json& slot = base[it.key()];
     if (slot.is_object() && it.value().is_object()) {
-      // Free-form: a component's config, and select's bounds (metric names the trainer checks).
-      const bool free = it.key() == "config" || it.key() == "at_most" || it.key() == "at_least";
-      merge(slot, it.value(), path, free_form || free);
+      // Free-form: a component's config, select's bounds (metric names the trainer checks) and
+      // the per-skill option policies (skill names the hierarchy checks).
+      const bool free = it.key() == "config" || it.key() == "at_most" || it.key() == "at_least" ||
+                        (top && it.key() == "options");
+      merge(slot, it.value(), path, free_form || free, false);
     } else {
       if (!free_form) check_kind(slot, it.value(), path);
       slot = it.value();

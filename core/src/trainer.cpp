@@ -384,7 +384,8 @@ void Trainer::write_pool() {
     // With the replay buffer: a run that loads the pool continues exactly as this one does.
     std::vector<uint8_t> blob = seal_checkpoint(h_->master().options[k]->save(HLR_POLICY_SAVE_REPLAY));
     write_file_atomic(dir + "/" + file, blob.data(), blob.size());
-    pool["options"].push_back({{"skill", h_->option_names()[k]}, {"file", file}});
+    const OptionPolicy op = option_policy(opt_.config, h_->option_names(), k);
+    pool["options"].push_back({{"skill", h_->option_names()[k]}, {"file", file}, {"policy", {{"id", op.id}, {"config", op.config}}}});
   }
   write_file_atomic(dir + "/pool.json", pool.dump(2) + "\n");
 }

@@ -49,6 +49,13 @@ const Row kRows[] = {
     {"fetch_pick_place_expert", "", "env.fetch_bullet", "pick_place", "sparse", 200, 32, 20, 500},
     {"fetch_pick_place_corner_expert", "", "env.fetch_bullet", "pick_place_corner", "sparse", 200, 32, 20, 500},
     {"fetch_pick_lift_place_expert", "", "env.fetch_bullet", "pick_lift_place", "sparse", 200, 32, 20, 500},
+    // The planner over perfect options (the scripted controller's phases): the options' ceiling.
+    {"fetch_pick_place_scripted_options", "", "env.fetch_bullet", "pick_place", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_place_scripted_options", "env.fetch_ode", "env.fetch_ode", "pick_place", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_place_corner_scripted_options", "", "env.fetch_bullet", "pick_place_corner", "sparse", 200, 32, 20, 500, true},
+    {"fetch_pick_place_corner_scripted_options", "env.fetch_ode", "env.fetch_ode", "pick_place_corner", "sparse", 200, 32, 20, 500, true},
+    {"fetch_pick_lift_place_scripted_options", "", "env.fetch_bullet", "pick_lift_place", "sparse", 200, 32, 20, 500, true},
+    {"fetch_pick_lift_place_scripted_options", "env.fetch_ode", "env.fetch_ode", "pick_lift_place", "sparse", 200, 32, 20, 500, true},
 };
 
 }  // namespace
@@ -69,6 +76,16 @@ TEST(Experiments, EachResolvesToTheConfigItsRowReports) {
     EXPECT_EQ(c["planner_training"]["episodes"], r.planner_episodes) << where;
     EXPECT_EQ(c["joint"]["epochs"], r.joint_epochs) << where;
     EXPECT_EQ(c["eval"]["episodes"], r.eval_episodes) << where;
+    if (std::string(r.file).find("_scripted_options") != std::string::npos) {
+      // Each skill's option is the scripted controller's phase of that skill, nothing else.
+      EXPECT_EQ(c["policy"]["id"], "policy.fetch_scripted") << where;
+      EXPECT_EQ(c["policy"]["config"], json::object()) << where << ": the DDPG preset's config does not apply";
+      ASSERT_EQ(c["options"].size(), 4u) << where;
+      for (const char* skill : {"approach", "grab", "lift", "reach"})
+        EXPECT_EQ(c["options"][skill], json({{"config", {{"phase", skill}}}})) << where << " " << skill;
+    } else {
+      EXPECT_EQ(c["options"], json::object()) << where;
+    }
     if (std::string(r.file).find("_expert") != std::string::npos) {
       ASSERT_EQ(c["predicates"].size(), 2u) << where;
       EXPECT_EQ(c["predicates"][1]["id"], "predicates.fetch_expert") << where;
@@ -78,7 +95,9 @@ TEST(Experiments, EachResolvesToTheConfigItsRowReports) {
 
 // One Fetch experiment on the two engines is the same run but for the engine.
 TEST(Experiments, FetchRowsOnOdeDifferFromBulletOnlyInTheEngine) {
-  for (const char* f : {"fetch_pick_place", "fetch_pick_place_corner", "fetch_pick_lift_place", "fetch_pick_place_progress"}) {
+  for (const char* f : {"fetch_pick_place", "fetch_pick_place_corner", "fetch_pick_lift_place", "fetch_pick_place_progress",
+                        "fetch_pick_place_scripted_options", "fetch_pick_place_corner_scripted_options",
+                        "fetch_pick_lift_place_scripted_options"}) {
     json bullet = resolve_run_config("", experiment(f), {}), ode = resolve_run_config("env.fetch_ode", experiment(f), {});
     ode["env"]["id"] = bullet["env"]["id"];
     EXPECT_EQ(ode, bullet) << f;
@@ -96,4 +115,16 @@ TEST(Experiments, TheSmallCubeFineTunesTheRunsConfig) {
   rest["env"]["config"].erase("cube_size"), from["env"]["config"].erase("cube_size");
   rest["joint"].erase("train_planner"), from["joint"].erase("train_planner");
   EXPECT_EQ(rest, from) << "only the cube and the frozen planner change";
+}
+
+// The ceiling rows are the learned rows with perfect options: the same environment, planner and
+// budgets; only the option policies and their (trivial) pre-training differ.
+TEST(Experiments, TheScriptedOptionsRowsDifferFromTheLearnedOnlyInTheOptions) {
+  for (const char* task : {"fetch_pick_place", "fetch_pick_place_corner", "fetch_pick_lift_place"}) {
+    json learned = resolve_run_config("", experiment(task), {});
+    json scripted = resolve_run_config("", experiment(std::string(task) + "_scripted_options"), {});
+    for (json* c : {&learned, &scripted})
+      for (const char* key : {"policy", "options", "pretrain"}) c->erase(key);
+    EXPECT_EQ(scripted, learned) << task;
+  }
 }

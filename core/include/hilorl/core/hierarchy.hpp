@@ -31,6 +31,16 @@ struct PredicateText {
   std::string id, text;
 };
 
+// The policy of the option for skill `skill`: the run's `policy`, or the skill's entry in the
+// run's `options` ({"id", "config"}, both optional; the config merges over policy.config when the
+// id is policy.id's, else replaces it). `skills` are the environment's skill names: an entry
+// naming no skill is an error that lists them.
+struct OptionPolicy {
+  std::string id;
+  nlohmann::json config;
+};
+OptionPolicy option_policy(const nlohmann::json& cfg, const std::vector<std::string>& skills, uint32_t skill);
+
 class Hierarchy {
  public:
   // cfg: the resolved run config (run_config.hpp). `with_planner` = false builds only the
