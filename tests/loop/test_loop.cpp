@@ -837,3 +837,33 @@ TEST(Loop, HighwayAutomatonFileReplaysAsSynthesised) {
   EXPECT_GT(straight.controller.option_share.at("accelerate"), 0.0);
   fs::remove_all(o.out_dir);
 }
+
+// `options` gives a skill its own policy: the config merges over policy.config for the same id
+// and replaces it for another; a name that is no skill is an error that lists the skills.
+TEST(Loop, OptionsGiveSkillsTheirOwnPolicy) {
+  const nlohmann::json cfg = resolve_run_config(
+      "env.waypoints", R"({"options": {"b": {"config": {"gamma": 0.5}}, "c": {"id": "policy.other", "config": {"k": 1}}}})", {});
+  const std::vector<std::string> skills = {"a", "b", "c"};
+  const OptionPolicy a = option_policy(cfg, skills, 0), b = option_policy(cfg, skills, 1), c = option_policy(cfg, skills, 2);
+  EXPECT_EQ(a.id, cfg["policy"]["id"]);
+  EXPECT_EQ(a.config, cfg["policy"]["config"]);
+  nlohmann::json want = cfg["policy"]["config"];
+  want["gamma"] = 0.5;
+  EXPECT_EQ(b.id, cfg["policy"]["id"]);
+  EXPECT_EQ(b.config, want) << "merged over policy.config";
+  EXPECT_EQ(c.id, "policy.other");
+  EXPECT_EQ(c.config, nlohmann::json({{"k", 1}})) << "another component: policy.config does not apply";
+
+  Hierarchy h(registry(), resolve_run_config("env.waypoints", "", {}), 1);
+  const nlohmann::json bad = resolve_run_config("env.waypoints", R"({"options": {"nowhere": {}}})", {});
+  try {
+    Hierarchy x(registry(), bad, 1);
+    FAIL() << "an unknown skill name was accepted";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("options.nowhere"), std::string::npos) << msg;
+    EXPECT_NE(msg.find(h.option_names()[0]), std::string::npos) << msg;
+  }
+  const nlohmann::json wrong = resolve_run_config("env.waypoints", R"({"options": {"a": {"policy": "x"}}})", {});
+  EXPECT_THROW(option_policy(wrong, skills, 0), Error);
+}
