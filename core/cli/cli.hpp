@@ -58,5 +58,6 @@ void add_train(CLI::App& app, Context& ctx);
 void add_rollout(CLI::App& app, Context& ctx);
 void add_run(CLI::App& app, Context& ctx);
 void add_sweep(CLI::App& app, Context& ctx);
+void add_chain(CLI::App& app, Context& ctx);
 
 }  // namespace hilorl::cli

@@ -8,12 +8,34 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "hilorl/core/checkpoint.hpp"
 #include "hilorl/core/run_config.hpp"
 #include "hilorl/core/trainer.hpp"
 
 namespace hilorl::cli {
 
 namespace {
+
+// The evaluation episodes one by one, for reading failures: which options ran, for how long, on
+// which predicates.
+nlohmann::json trace_json(const Hierarchy& h, const std::vector<Episode>& eps, uint64_t first_seed) {
+  nlohmann::json preds = nlohmann::json::array(), out = nlohmann::json::array();
+  for (const auto& p : h.predicate_texts()) preds.push_back({{"id", p.id}, {"text", p.text}});
+  for (size_t i = 0; i < eps.size(); ++i) {
+    const Episode& e = eps[i];
+    nlohmann::json m = nlohmann::json::object(), decisions = nlohmann::json::array();
+    for (size_t k = 0; k < e.metrics.size(); ++k) m[h.metric_names()[k]] = e.metrics[k];
+    for (const Volley& v : e.volleys) {
+      std::vector<uint32_t> truths;
+      for (uint32_t p = 0; p < v.preds.size(); ++p)
+        if (v.preds[p] > 0.5) truths.push_back(p);
+      decisions.push_back({{"option", h.option_names()[v.option]}, {"steps", v.steps}, {"true", truths}});
+    }
+    out.push_back({{"episode", i}, {"seed", first_seed + i}, {"return", e.ret}, {"length", e.length},
+                   {"metrics", m}, {"decisions", decisions}});
+  }
+  return {{"options", h.option_names()}, {"predicates", preds}, {"episodes", out}};
+}
 
 std::atomic<bool> g_interrupt{false};
 
@@ -172,6 +194,7 @@ void add_train(CLI::App& app, Context& ctx) {
   auto ev_workers = std::make_shared<int>(0);
   auto ev_option = std::make_shared<std::string>();
   auto ev_automaton = std::make_shared<std::string>();
+  auto ev_trace = std::make_shared<std::string>();
   ev->add_option("--run", *run_dir, "Run directory")->required();
   ev->add_option("--option", *ev_option,
                  "Evaluate this option policy acting alone on the environment's episodes instead of the hierarchy "
@@ -181,12 +204,18 @@ void add_train(CLI::App& app, Context& ctx) {
                  "the planner, on the automaton replay's held-out episodes (default: automaton.replay_episodes of "
                  "them), and compare with the planner on the same episodes")
       ->excludes("--option");
+  ev->add_option("--trace", *ev_trace,
+                 "Also write every episode to this JSON file: its environment seed, return, length, final metrics "
+                 "and decisions (option, steps, the predicates true at the decision), with the option and "
+                 "predicate names")
+      ->excludes("--option")
+      ->excludes("--automaton");
   ev->add_option("--episodes", *episodes, "Episodes")->capture_default_str();
   ev->add_option("--workers", *ev_workers, "Rollout worker threads");
   ev->add_flag("--json", *ev_json,
               "Print JSON (episodes, mean_return, mean_length, metrics with 95 % intervals, option_share, terminated_in; "
               "with --automaton: replay.json's, the automaton's and the planner's evaluations and their agreement)");
-  ev->callback([&ctx, ev, run_dir, episodes, ev_json, ev_workers, ev_option, ev_automaton] {
+  ev->callback([&ctx, ev, run_dir, episodes, ev_json, ev_workers, ev_option, ev_automaton, ev_trace] {
     auto t = Trainer::open_run(ctx.registry(), *run_dir, *ev_workers);
     if (!ev_automaton->empty()) {
       const auto& cfg = t->config();
@@ -198,7 +227,11 @@ void add_train(CLI::App& app, Context& ctx) {
       return;
     }
     EvalReport r;
-    if (ev_option->empty()) {
+    if (!ev_trace->empty()) {
+      std::vector<Episode> eps;
+      r = t->evaluate(*episodes, &eps);
+      write_file_atomic(*ev_trace, trace_json(t->hierarchy(), eps, t->evaluation_seed()).dump(1) + "\n");
+    } else if (ev_option->empty()) {
       r = t->evaluate(*episodes);
     } else {
       const auto& names = t->hierarchy().option_names();

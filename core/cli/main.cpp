@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   add_report(app, ctx);
   add_run(app, ctx);
   add_sweep(app, ctx);
+  add_chain(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -641,18 +641,24 @@ EvalReport Trainer::evaluate_option(uint32_t skill, uint32_t episodes) {
                         Rng::derive(opt_.config["seed"], 997), episodes);
 }
 
-EvalReport Trainer::evaluate(uint32_t episodes) {
-  if (flat_) return evaluate_alone(*flat_, "flat", Rng::derive(opt_.config["seed"], 999), episodes);
-  return evaluate_on(Rng::derive(opt_.config["seed"], 999), episodes);
+uint64_t Trainer::evaluation_seed() const { return Rng::derive(opt_.config["seed"], 999); }
+
+EvalReport Trainer::evaluate(uint32_t episodes, std::vector<Episode>* kept) {
+  if (flat_) {
+    if (kept) throw Error("a flat run has no decisions to keep");
+    return evaluate_alone(*flat_, "flat", evaluation_seed(), episodes);
+  }
+  return evaluate_on(evaluation_seed(), episodes, kept);
 }
 
-EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes) {
+EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes, std::vector<Episode>* kept) {
   const VolleyParams vp = VolleyParams::from(opt_.config);
   double t0 = now_seconds();
   std::vector<Episode> eps = run_volley_episodes(*h_, first_seed, episodes, VolleyMode::evaluate, vp);
   EvalReport rep = episodes_report(*h_, eps);
   rep.seconds = now_seconds() - t0;
   rep.steps_per_second = rep.seconds > 0 ? rep.steps / rep.seconds : 0;
+  if (kept) *kept = std::move(eps);
   return rep;
 }
 

@@ -40,10 +40,13 @@ for task in pick_place pick_place_corner pick_lift_place; do
   train "fetch_${task}_ode" --config "$exp/fetch_$task.json" --env env.fetch_ode
   train "fetch_${task}_expert" --config "$exp/fetch_${task}_expert.json"
 done
-# The options' ceiling: the planner over the scripted controller's phases
+# The options' ceiling: the planner over the scripted controller's phases, and its decisions
 for task in pick_place pick_place_corner pick_lift_place; do
   train "fetch_${task}_scripted_options" --config "$exp/fetch_${task}_scripted_options.json"
 done
+"$hilorl" eval --run "$work/fetch_pick_place_scripted_options" --episodes 2 \
+  --trace "$work/scripted_options_trace.json" > "$work/scripted_options_eval.log" 2>&1
+grep -q '"decisions"' "$work/scripted_options_trace.json"
 # The shaped planner reward (a documented deviation from the paper's sparse one)
 train fetch_pick_place_progress --config "$exp/fetch_pick_place_progress.json"
 # Table 5: the smaller cube, options fine-tuned under the frozen planner

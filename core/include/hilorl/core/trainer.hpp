@@ -83,8 +83,11 @@ class Trainer {
   ~Trainer();
   // Run the remaining stages, then evaluate (eval.episodes) and write eval.json.
   EvalReport run();
-  // Evaluate the current state over `episodes` seeded episodes (deterministic decisions).
-  EvalReport evaluate(uint32_t episodes);
+  // Evaluate the current state over `episodes` seeded episodes (deterministic decisions); `kept`
+  // (when given) receives the episodes themselves, each with its decisions.
+  EvalReport evaluate(uint32_t episodes, std::vector<Episode>* kept = nullptr);
+  // The environment seed of evaluation episode i is evaluation_seed() + i.
+  uint64_t evaluation_seed() const;
   // The pre-training evaluation of option `skill`: the fraction of `episodes` seeded skill
   // episodes (deterministic actions) that reach the skill's done test.
   double skill_success(uint32_t skill, uint32_t episodes);
@@ -103,7 +106,7 @@ class Trainer {
   void train_planner(bool joint);
   void train_flat();
   EvalReport evaluate_alone(Policy& policy, const std::string& name, uint64_t first_seed, uint32_t episodes);
-  EvalReport evaluate_on(uint64_t first_seed, uint32_t episodes);
+  EvalReport evaluate_on(uint64_t first_seed, uint32_t episodes, std::vector<Episode>* kept = nullptr);
   std::vector<uint8_t> snapshot();
   void restore(const std::vector<uint8_t>& snap);
   void save_checkpoint();
