@@ -382,7 +382,8 @@ void Trainer::write_pool() {
     // With the replay buffer: a run that loads the pool continues exactly as this one does.
     std::vector<uint8_t> blob = seal_checkpoint(h_->master().options[k]->save(HLR_POLICY_SAVE_REPLAY));
     write_file_atomic(dir + "/" + file, blob.data(), blob.size());
-    pool["options"].push_back({{"skill", h_->option_names()[k]}, {"file", file}});
+    const OptionPolicy op = option_policy(opt_.config, h_->option_names(), k);
+    pool["options"].push_back({{"skill", h_->option_names()[k]}, {"file", file}, {"policy", {{"id", op.id}, {"config", op.config}}}});
   }
   write_file_atomic(dir + "/pool.json", pool.dump(2) + "\n");
 }
@@ -639,12 +640,17 @@ EvalReport Trainer::evaluate_option(uint32_t skill, uint32_t episodes) {
                         Rng::derive(opt_.config["seed"], 997), episodes);
 }
 
-EvalReport Trainer::evaluate(uint32_t episodes) {
-  if (flat_) return evaluate_alone(*flat_, "flat", Rng::derive(opt_.config["seed"], 999), episodes);
-  return evaluate_on(Rng::derive(opt_.config["seed"], 999), episodes);
+uint64_t Trainer::evaluation_seed() const { return Rng::derive(opt_.config["seed"], 999); }
+
+EvalReport Trainer::evaluate(uint32_t episodes, std::vector<Episode>* kept) {
+  if (flat_) {
+    if (kept) throw Error("a flat run has no decisions to keep");
+    return evaluate_alone(*flat_, "flat", evaluation_seed(), episodes);
+  }
+  return evaluate_on(evaluation_seed(), episodes, kept);
 }
 
-EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes) {
+EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes, std::vector<Episode>* kept) {
   require_at_least(episodes, 1, "evaluation episodes");
   const VolleyParams vp = VolleyParams::from(opt_.config);
   double t0 = now_seconds();
@@ -652,6 +658,7 @@ EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes) {
   EvalReport rep = episodes_report(*h_, eps);
   rep.seconds = now_seconds() - t0;
   rep.steps_per_second = rep.seconds > 0 ? rep.steps / rep.seconds : 0;
+  if (kept) *kept = std::move(eps);
   return rep;
 }
 
