@@ -16,7 +16,10 @@ endif()
 option(HILORL_WERROR "Treat warnings as errors" OFF)
 option(HILORL_BUILD_TESTS "Build the tests" ON)
 option(HILORL_BUILD_BENCHMARKS "Build the benchmarks" ON)
-option(HILORL_NATIVE "Compile for the host CPU (-march=native): full vector width for Eigen" ON)
+# Off: the build runs on any x86-64 (the compiler's default target, plain x86-64 with SSE2); the
+# hot kernels are also compiled for AVX2+FMA and AVX-512 and chosen at run time
+# (cmake/hilorl_dispatch.cmake). On: everything for the host CPU only, no run-time choice.
+option(HILORL_NATIVE "Compile for the host CPU only (-march=native); the binaries need this CPU" OFF)
 
 include(GNUInstallDirs)
 # Build tree mirrors the install tree, so the binary finds its plugins the same way in both.
@@ -56,6 +59,7 @@ if(HILORL_BUILD_BENCHMARKS)
 endif()
 
 include(cmake/hilorl_plugin.cmake)
+include(cmake/hilorl_dispatch.cmake)
 
 add_subdirectory(abi)
 add_subdirectory(core)

@@ -1,3 +1,4 @@
+add_subdirectory(cpu)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt")
   add_subdirectory(nn)
 endif()

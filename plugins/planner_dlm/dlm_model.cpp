@@ -12,14 +12,16 @@
 // needs exp(sigma G / tau) (scaled by its row maximum), drawn in single precision from a
 // counter-based hash (vectorised) and
 // regenerated bit-identically in backward instead of being stored (a sample would need 147 KB
-// at C = 88, D = 7).
+// at C = 88, D = 7). The loops over theta's entries are in dlm_kernels.cpp, compiled once per
+// CPU target; this file keeps the layout and calls the selected table.
 #include "dlm_model.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+
+#include "dlm_kernels.hpp"
 
 namespace hilorl::dlm {
 
@@ -39,118 +41,15 @@ double normal(uint64_t& s) {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
 }
 
-// Chris Wellons' lowbias32 integer hash.
-inline uint32_t mix32(uint32_t x) {
-  x ^= x >> 16;
-  x *= 0x7feb352du;
-  x ^= x >> 15;
-  x *= 0x846ca68bu;
-  x ^= x >> 16;
-  return x;
-}
-
-// log for positive normal floats: exponent plus 2 atanh((m - 1) / (m + 1)), m in [0.707, 1.414).
-inline float fast_log(float x) {
-  uint32_t b = std::bit_cast<uint32_t>(x);
-  int e = static_cast<int>(b >> 23) - 127;
-  float m = std::bit_cast<float>((b & 0x007FFFFFu) | 0x3F800000u);
-  const bool big = m > 1.41421356f;
-  m = big ? m * 0.5f : m;
-  e += big ? 1 : 0;
-  const float t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
-  const float s = 1.0f + t2 * (1.0f / 3 + t2 * (1.0f / 5 + t2 * (1.0f / 7 + t2 * (1.0f / 9))));
-  return 2.0f * t * s + static_cast<float>(e) * 0.693147181f;
-}
-
-inline float fast_exp(float x) {
-  const bool tiny = x < -87.0f;  // below float's normal range: 0
-  x = tiny ? -87.0f : x;
-  x = x > 88.0f ? 88.0f : x;
-  // Round to nearest with the 1.5 * 2^23 trick (branch-free, vectorises).
-  const float n = (x * 1.44269504f + 12582912.0f) - 12582912.0f;
-  const float r = x - n * 0.693359375f + n * 2.12194440e-4f;
-  const float p =
-      1.0f + r * (1.0f + r * (0.5f + r * (1.0f / 6 + r * (1.0f / 24 + r * (1.0f / 120 + r * (1.0f / 720))))));
-  return tiny ? 0.0f : p * std::bit_cast<float>(static_cast<uint32_t>(static_cast<int>(n) + 127) << 23);
-}
-
-constexpr uint32_t kDropped = 0xF149F2CAu;  // the float -1e30: marks a dropped entry
-
-inline bool and_quarter(uint32_t k, uint32_t K) {
-  const uint32_t q = k / (K / 4);
-  return q == 0 || q == 2;
-}
-inline bool negated_atom(uint32_t r, uint32_t K) { return (r & 1u) && (r / 2) >= K / 2; }
-
-// a = sum_p w_p y_p with w = v / S, v_p = e_p f_p. S <= 0 (every entry dropped) falls back to
-// the noise-free softmax, flagged by a negative normaliser for backward.
-inline void soft_atom(const double* __restrict e, const float* __restrict f, const double* __restrict y,
-                      uint32_t P, double* norm, double* atom) {
-  double S = 0, A = 0;
-#pragma omp simd reduction(+ : S, A)
-  for (uint32_t p = 0; p < P; ++p) {
-    const double v = e[p] * static_cast<double>(f[p]);
-    S += v;
-    A += v * y[p];
-  }
-  if (S > 0) {
-    *norm = S;
-    *atom = A / S;
-    return;
-  }
-  S = 0, A = 0;
-  for (uint32_t p = 0; p < P; ++p) S += e[p], A += e[p] * y[p];
-  *norm = -S;
-  *atom = A / S;
-}
-
-// exp for x <= 0 in double (x below -700 is taken as -700: e^-700 ~ 1e-304 is as good as 0
-// next to the row maximum's 1). Branch-free so the row loops vectorise; ~1 ulp.
-inline double exp_nonpos(double x) {
-  x = x < -700.0 ? -700.0 : x;
-  const double n = (x * 1.4426950408889634 + 6755399441055744.0) - 6755399441055744.0;  // round
-  const double r = x - n * 0.6931471803691238 - n * 1.9082149292705877e-10;
-  double p = 1.0 / 479001600;
-  p = p * r + 1.0 / 39916800;
-  p = p * r + 1.0 / 3628800;
-  p = p * r + 1.0 / 362880;
-  p = p * r + 1.0 / 40320;
-  p = p * r + 1.0 / 5040;
-  p = p * r + 1.0 / 720;
-  p = p * r + 1.0 / 120;
-  p = p * r + 1.0 / 24;
-  p = p * r + 1.0 / 6;
-  p = p * r + 0.5;
-  p = p * r + 1.0;
-  p = p * r + 1.0;
-  return p * std::bit_cast<double>(static_cast<uint64_t>(static_cast<int64_t>(n) + 1023) << 52);
-}
-
-inline double row_max(const double* __restrict t, uint32_t P) {
-  double m = t[0];
-#pragma omp simd reduction(max : m)
-  for (uint32_t p = 1; p < P; ++p) m = t[p] > m ? t[p] : m;
-  return m;
-}
-
-inline void row_exp(const double* __restrict theta, uint32_t P, double tau, double* __restrict e) {
-  const double m = row_max(theta, P), inv = 1.0 / tau;
-#pragma omp simd
-  for (uint32_t p = 0; p < P; ++p) e[p] = exp_nonpos((theta[p] - m) * inv);
-}
-
-// The first index of the row maximum (the hard choice); two vectorised passes.
-inline uint32_t row_argmax(const double* __restrict theta, uint32_t P) {
-  const double m = row_max(theta, P);
-  uint32_t best = P;
-#pragma omp simd reduction(min : best)
-  for (uint32_t p = 0; p < P; ++p) best = (theta[p] == m && p < best) ? p : best;
-  return best;
-}
-
-inline double combine(bool is_and, double a0, double a1) { return is_and ? a0 * a1 : a0 + a1 - a0 * a1; }
-
 }  // namespace
+
+HILORL_CPU_TABLES(Kernels, kTables);
+
+const Kernels* kernels_for(cpu::Target t) { return kTables.get(t); }
+const Kernels& kernels() {
+  static const Kernels& k = kTables.selected();
+  return k;
+}
 
 void Model::reshape(const Shape& s) {
   if (s.inputs == 0 || s.options == 0) throw std::invalid_argument("DLM: inputs and options must be > 0");
@@ -226,8 +125,8 @@ void Model::reserve(uint32_t batch) {
 
 // f = E^(-sigma / tau) for every entry of layer l's 2 K rows, zero where dropped out. The draw
 // depends only on (seed, sample, layer, entry), so backward regenerates it exactly.
-void Model::noise_factors(uint32_t layer, uint32_t sample, float* __restrict f) const {
-  const uint32_t n = 2 * shape_.width * (cin_[layer] + 1);
+void Model::noise_factors(uint32_t layer, uint32_t sample, float* f) const {
+  const uint32_t P = cin_[layer] + 1, n = 2 * shape_.width * P;
   const Noise& nz = train_noise_;
   if (nz.sigma == 0 && nz.dropout == 0) {
     std::fill(f, f + n, 1.0f);
@@ -235,55 +134,13 @@ void Model::noise_factors(uint32_t layer, uint32_t sample, float* __restrict f) 
   }
   uint64_t s = train_seed_ ^ (0xD1B54A32D192ED03ull * (static_cast<uint64_t>(sample) * shape_.depth + layer + 1));
   const uint64_t key = splitmix64(s);
-  const uint32_t k1 = static_cast<uint32_t>(key), k2 = static_cast<uint32_t>(key >> 32);
-  const float a = static_cast<float>(nz.sigma / nz.temperature);
-  const uint32_t drop = static_cast<uint32_t>(std::min(nz.dropout, 1.0) * 16777216.0);
-  if (a == 0.0f) {
-#pragma omp simd
-    for (uint32_t i = 0; i < n; ++i) {
-      const uint32_t g = mix32(i * 0x9E3779B9u + k1);
-      f[i] = (g >> 8) < drop ? 0.0f : 1.0f;
-    }
-    return;
-  }
-  // For a = sigma / tau <= kMaxFactorised, g = a G lies in [-2.8 a, 16.7 a] (G from a 24-bit
-  // uniform), so f = exp(g) fits float's range and e * f is exact in double: one pass.
-  if (!wide_noise()) {
-#pragma omp simd
-    for (uint32_t i = 0; i < n; ++i) {
-      // Two hash rounds: the first decides dropout, the second gives the uniform.
-      const uint32_t g = mix32(i * 0x9E3779B9u + k1), h = mix32(g ^ k2);
-      const float u = (static_cast<float>(h >> 8) + 0.5f) * 5.9604645e-8f;  // (0, 1)
-      const float v = fast_exp(-a * fast_log(-fast_log(u)));
-      // Bitwise select (GCC turns a ?: around this into a branch and gives up vectorising).
-      const uint32_t keep = 0u - static_cast<uint32_t>((g >> 8) >= drop);
-      f[i] = std::bit_cast<float>(std::bit_cast<uint32_t>(v) & keep);
-    }
-    return;
-  }
-  // Wide noise: the whole exponent (theta - max theta) / tau + a G per entry, minus its row
-  // maximum, then exp (e is read as 1); -1e30 marks dropped entries until the exp.
-#pragma omp simd
-  for (uint32_t i = 0; i < n; ++i) {
-    const uint32_t g = mix32(i * 0x9E3779B9u + k1), h = mix32(g ^ k2);
-    const float u = (static_cast<float>(h >> 8) + 0.5f) * 5.9604645e-8f;
-    const float v = -a * fast_log(-fast_log(u));
-    const uint32_t keep = 0u - static_cast<uint32_t>((g >> 8) >= drop);
-    f[i] = std::bit_cast<float>((std::bit_cast<uint32_t>(v) & keep) | (kDropped & ~keep));
-  }
-  const uint32_t P = cin_[layer] + 1;
-  const double* th = params_.data() + theta_off_[layer];
-  const float inv_tau = static_cast<float>(1.0 / nz.temperature);
-  for (uint32_t r = 0; r < 2 * shape_.width; ++r) {
-    float* fr = f + static_cast<size_t>(r) * P;
-    const double* tr = th + static_cast<size_t>(r) * P;
-    const float tm = static_cast<float>(row_max(tr, P));
-    for (uint32_t p = 0; p < P; ++p)
-      if (fr[p] > -1e29f) fr[p] += (static_cast<float>(tr[p]) - tm) * inv_tau;
-    float m = fr[0];
-    for (uint32_t p = 1; p < P; ++p) m = fr[p] > m ? fr[p] : m;
-    for (uint32_t p = 0; p < P; ++p) fr[p] = fr[p] < -1e29f ? 0.0f : fast_exp(fr[p] - m);
-  }
+  NoiseDraw d;
+  d.k1 = static_cast<uint32_t>(key), d.k2 = static_cast<uint32_t>(key >> 32);
+  d.a = static_cast<float>(nz.sigma / nz.temperature);
+  d.drop = static_cast<uint32_t>(std::min(nz.dropout, 1.0) * 16777216.0);
+  d.wide = wide_noise();
+  d.inv_tau = static_cast<float>(1.0 / nz.temperature);
+  kernels().noise(d, params_.data() + theta_off_[layer], 2 * shape_.width, P, f);
 }
 
 void Model::forward_train(uint32_t batch, const double* x, uint64_t seed, const Noise& nz, double* logits) {
@@ -293,12 +150,9 @@ void Model::forward_train(uint32_t batch, const double* x, uint64_t seed, const 
   train_seed_ = seed;
   train_noise_ = nz;
   const uint32_t K = shape_.width, D = shape_.depth, n = shape_.options;
-  for (uint32_t l = 0; l < D; ++l) {
-    const uint32_t P = cin_[l] + 1;
-    for (uint32_t r = 0; r < 2 * K; ++r)
-      row_exp(params_.data() + theta_off_[l] + static_cast<size_t>(r) * P, P, nz.temperature,
-              expt_.data() + theta_off_[l] + static_cast<size_t>(r) * P);
-  }
+  const Kernels& kern = kernels();
+  for (uint32_t l = 0; l < D; ++l)
+    kern.exp_rows(params_.data() + theta_off_[l], 2 * K, cin_[l] + 1, nz.temperature, expt_.data() + theta_off_[l]);
   const double* W = params_.data() + head_off_;
   const double* bias = W + static_cast<size_t>(n) * head_in_;
   for (uint32_t b = 0; b < batch; ++b) {
@@ -317,9 +171,7 @@ void Model::forward_train(uint32_t batch, const double* x, uint64_t seed, const 
       double* S = norm + atom_off_[l];
       const double* e = expt_.data() + theta_off_[l];
       const bool whole = wide_noise();
-      for (uint32_t r = 0; r < 2 * K; ++r)
-        soft_atom(whole ? ones_.data() : e + static_cast<size_t>(r) * P, f + static_cast<size_t>(r) * P,
-                  negated_atom(r, K) ? neg_.data() : xt, P, S + r, a + r);
+      kern.train_atoms(whole ? ones_.data() : e, whole ? 0 : P, f, xt, neg_.data(), K, P, S, a);
       double* out = act + act_off_[l + 1];
       for (uint32_t k = 0; k < K; ++k) out[k] = combine(and_quarter(k, K), a[2 * k], a[2 * k + 1]);
       if (shape_.residual) std::copy(xt, xt + C, out + K);
@@ -339,6 +191,7 @@ void Model::backward(const double* dlogits, double* dx) {
   if (!train_batch_) throw std::logic_error("DLM: backward without a preceding training forward");
   const uint32_t K = shape_.width, D = shape_.depth, n = shape_.options;
   const double tau = train_noise_.temperature;
+  const Kernels& kern = kernels();
   const double* W = params_.data() + head_off_;
   double* dW = grads_.data() + head_off_;
   double* dbias = dW + static_cast<size_t>(n) * head_in_;
@@ -375,40 +228,9 @@ void Model::backward(const double* dlogits, double* dx) {
       else
         std::fill(gin_.begin(), gin_.begin() + P, 0.0);
       gin_[C] = 0.0;
-      for (uint32_t k = 0; k < K; ++k) {
-        const double go = g_[k];
-        if (go == 0) continue;
-        const double a0 = a[2 * k], a1 = a[2 * k + 1];
-        const bool is_and = and_quarter(k, K);
-        const double gj[2] = {is_and ? go * a1 : go * (1 - a1), is_and ? go * a0 : go * (1 - a0)};
-        for (uint32_t j = 0; j < 2; ++j) {
-          const uint32_t r = 2 * k + j;
-          if (gj[j] == 0) continue;
-          const bool neg = negated_atom(r, K);
-          const double* y = neg ? neg_.data() : xt;
-          const bool fallback = S[r] < 0;
-          const double s = std::fabs(S[r]);
-          // dL/dtheta_p = (g / tau) w_p (y_p - a);  dL/dx_p = +-g w_p;  w_p = v_p / S.
-          // (A fully dropped row under wide noise fell back to uniform weights: no theta term.)
-          const double c1 = fallback && wide_noise() ? 0.0 : gj[j] / (tau * s);
-          const double c2 = (neg ? -gj[j] : gj[j]) / s, aj = a[r];
-          const double* er = wide_noise() ? ones_.data() : e + static_cast<size_t>(r) * P;
-          const float* fr = f + static_cast<size_t>(r) * P;
-          double* dr = dth + static_cast<size_t>(r) * P;
-          double* gi = gin_.data();
-          if (fallback) {
-#pragma omp simd
-            for (uint32_t p = 0; p < P; ++p) dr[p] += c1 * er[p] * (y[p] - aj), gi[p] += c2 * er[p];
-          } else {
-#pragma omp simd
-            for (uint32_t p = 0; p < P; ++p) {
-              const double v = er[p] * static_cast<double>(fr[p]);
-              dr[p] += c1 * v * (y[p] - aj);
-              gi[p] += c2 * v;
-            }
-          }
-        }
-      }
+      const bool wide = wide_noise();
+      kern.backward_rows({g_.data(), a, S, xt, neg_.data(), wide ? ones_.data() : e, wide ? 0 : P, f, K, P, tau, wide,
+                          dth, gin_.data()});
       std::swap(g_, gin_);
     }
     if (dx) std::copy(g_.begin(), g_.begin() + shape_.inputs, dx + static_cast<size_t>(b) * shape_.inputs);
@@ -418,7 +240,7 @@ void Model::backward(const double* dlogits, double* dx) {
 void Model::hard_choices(uint32_t l, uint32_t* out) const {
   const uint32_t P = cin_[l] + 1;
   const double* th = params_.data() + theta_off_[l];
-  for (uint32_t r = 0; r < 2 * shape_.width; ++r) out[r] = row_argmax(th + static_cast<size_t>(r) * P, P);
+  kernels().argmax_rows(th, 2 * shape_.width, P, out);
 }
 
 // The core may write the parameters between any two calls, so derived tables (hard choices,
@@ -472,19 +294,9 @@ void Model::forward_soft(uint32_t batch, const double* x, double temperature, do
   const uint32_t K = shape_.width, D = shape_.depth, n = shape_.options;
   const bool same = theta_unchanged(soft_theta_) && soft_tau_ == temperature;
   soft_tau_ = temperature;
-  for (uint32_t l = 0; l < D && !same; ++l) {
-    const uint32_t P = cin_[l] + 1;
-    for (uint32_t r = 0; r < 2 * K; ++r) {
-      double* w = soft_.data() + theta_off_[l] + static_cast<size_t>(r) * P;
-      row_exp(params_.data() + theta_off_[l] + static_cast<size_t>(r) * P, P, temperature, w);
-      double s = 0;
-#pragma omp simd reduction(+ : s)
-      for (uint32_t p = 0; p < P; ++p) s += w[p];
-      const double inv = 1.0 / s;
-#pragma omp simd
-      for (uint32_t p = 0; p < P; ++p) w[p] *= inv;
-    }
-  }
+  const Kernels& kern = kernels();
+  for (uint32_t l = 0; l < D && !same; ++l)
+    kern.softmax_rows(params_.data() + theta_off_[l], 2 * K, cin_[l] + 1, temperature, soft_.data() + theta_off_[l]);
   double* cur = gin_.data();
   double* nxt = g_.data();
   for (uint32_t b = 0; b < batch; ++b) {
@@ -493,20 +305,7 @@ void Model::forward_soft(uint32_t batch, const double* x, double temperature, do
     for (uint32_t l = 0; l < D; ++l) {
       const uint32_t C = cin_[l], P = C + 1;
       for (uint32_t p = 0; p < P; ++p) neg_[p] = 1.0 - cur[p];
-      const double* wl = soft_.data() + theta_off_[l];
-      for (uint32_t k = 0; k < K; ++k) {
-        double at[2];
-        for (uint32_t j = 0; j < 2; ++j) {
-          const uint32_t r = 2 * k + j;
-          const double* w = wl + static_cast<size_t>(r) * P;
-          const double* y = negated_atom(r, K) ? neg_.data() : cur;
-          double A = 0;
-#pragma omp simd reduction(+ : A)
-          for (uint32_t p = 0; p < P; ++p) A += w[p] * y[p];
-          at[j] = A;
-        }
-        nxt[k] = combine(and_quarter(k, K), at[0], at[1]);
-      }
+      kern.soft_layer(soft_.data() + theta_off_[l], cur, neg_.data(), K, P, nxt);
       if (shape_.residual) std::copy(cur, cur + C, nxt + K);
       if (l + 1 < D) nxt[cin_[l + 1]] = 1.0;
       std::swap(cur, nxt);

@@ -1,17 +1,25 @@
 // hilorl::nn implementation: dense MLP forward / backward over flat buffers, MSE, Adam,
-// running normaliser, Polyak averaging. See the header for the layout conventions.
-// Eigen's GEMM puts its packing blocks on the stack up to this many bytes and mallocs beyond
-// it. The 256-wide layers need ~0.5 MB; keeping them on the stack means no allocation per
-// product (the ABI asks for none after warm-up). Only this file runs products.
-#define EIGEN_STACK_ALLOCATION_LIMIT (1024 * 1024)
+// running normaliser, Polyak averaging. See the header for the layout conventions. The loops
+// over the numbers are in kernels.cpp, compiled once per CPU target; this file calls the table
+// selected at start-up.
 #include "hilorl/nn/nn.hpp"
 
 #include <algorithm>
 #include <cstring>
 
+#include "kernels.hpp"
+
 namespace hilorl::nn {
 
 using sdk::Error;
+
+HILORL_CPU_TABLES(Kernels, kTables);
+
+const Kernels* kernels_for(cpu::Target t) { return kTables.get(t); }
+const Kernels& kernels() {
+  static const Kernels& k = kTables.selected();
+  return k;
+}
 
 // A length-prefixed array in the format of sdk::Writer::put_vector / sdk::Reader::get_vector.
 template <class V>
@@ -75,24 +83,6 @@ const char* to_string(Activation a) {
     case Activation::tanh: return "tanh";
   }
   return "?";
-}
-
-template <class M>
-static void apply_activation(Activation a, M&& y) {
-  using S = typename std::decay_t<M>::Scalar;
-  if (a == Activation::relu)
-    y = y.cwiseMax(S(0));
-  else if (a == Activation::tanh)
-    y.array() = y.array().tanh();
-}
-// dz = dy * f'(z), with f' written in terms of the output y = f(z).
-template <class D, class Y>
-static void times_derivative(Activation a, D&& d, const Y& y) {
-  using S = typename std::decay_t<D>::Scalar;
-  if (a == Activation::relu)
-    d.array() = (y.array() > S(0)).select(d.array(), S(0));
-  else if (a == Activation::tanh)
-    d.array() *= S(1) - y.array().square();
 }
 
 // ---------------------------------------------------------------- Mlp
@@ -182,124 +172,37 @@ void Mlp<S>::zero_grad() {
   std::fill(grads_.begin(), grads_.end(), S(0));
 }
 
-namespace {
-
-// 64 bytes: one AVX-512 register, or 2-4 narrower ones.
-template <class S>
-struct VecOf;
-template <>
-struct VecOf<float> {
-  typedef float type __attribute__((vector_size(64)));
-};
-template <>
-struct VecOf<double> {
-  typedef double type __attribute__((vector_size(64)));
-};
-template <class S>
-using Vec = typename VecOf<S>::type;
-
-// Rows [r0, r0 + NV lanes) of y = W x + b over the listed non-zero inputs: NV accumulators that
-// stay in registers (the loops unroll fully) while the columns stream past.
-template <int NV, class S>
-void gemv_rows(const S* w, const S* b, int rows, int r0, const int* nz_index, const S* nz_value, int nz, S* y) {
-  using V = Vec<S>;
-  constexpr int kLanes = static_cast<int>(sizeof(V) / sizeof(S));
-  V acc[NV];
-#pragma GCC unroll 16
-  for (int i = 0; i < NV; ++i) std::memcpy(&acc[i], b + r0 + i * kLanes, sizeof(V));
-  for (int k = 0; k < nz; ++k) {
-    const S* c = w + static_cast<size_t>(nz_index[k]) * rows + r0;
-    const S v = nz_value[k];
-#pragma GCC unroll 16
-    for (int i = 0; i < NV; ++i) {
-      V col;
-      std::memcpy(&col, c + i * kLanes, sizeof(V));
-      acc[i] += v * col;
-    }
-  }
-#pragma GCC unroll 16
-  for (int i = 0; i < NV; ++i) std::memcpy(y + r0 + i * kLanes, &acc[i], sizeof(V));
-}
-
-// y = W x + b for one input vector, W column-major (rows x cols). Acting at batch 1 is bound by
-// reading W, so the columns whose input is 0 (about half of them after a ReLU) are skipped.
-template <class S>
-void sparse_gemv(const S* w, const S* b, int cols, int rows, const S* x, int* nz_index, S* nz_value, S* y) {
-  int nz = 0;
-  for (int j = 0; j < cols; ++j)
-    if (x[j] != S(0)) nz_index[nz] = j, nz_value[nz] = x[j], ++nz;
-  constexpr int kLanes = static_cast<int>(sizeof(Vec<S>) / sizeof(S));
-  int r0 = 0;
-  for (; r0 + 16 * kLanes <= rows; r0 += 16 * kLanes) gemv_rows<16>(w, b, rows, r0, nz_index, nz_value, nz, y);
-  for (; r0 + 4 * kLanes <= rows; r0 += 4 * kLanes) gemv_rows<4>(w, b, rows, r0, nz_index, nz_value, nz, y);
-  for (; r0 + kLanes <= rows; r0 += kLanes) gemv_rows<1>(w, b, rows, r0, nz_index, nz_value, nz, y);
-  // The rows left over (narrow output layers), in local sums: two chains over the columns, so
-  // that neither waits on the other's adds nor on stores to y.
-  const int n = rows - r0;
-  if (n == 0) return;
-  S s0[kLanes] = {}, s1[kLanes] = {};
-  int k = 0;
-  for (; k + 1 < nz; k += 2) {
-    const S *c0 = w + static_cast<size_t>(nz_index[k]) * rows + r0, *c1 = w + static_cast<size_t>(nz_index[k + 1]) * rows + r0;
-    const S v0 = nz_value[k], v1 = nz_value[k + 1];
-    for (int r = 0; r < n; ++r) s0[r] += v0 * c0[r], s1[r] += v1 * c1[r];
-  }
-  if (k < nz)
-    for (int r = 0; r < n; ++r) s0[r] += nz_value[k] * w[static_cast<size_t>(nz_index[k]) * rows + r0 + r];
-  for (int r = 0; r < n; ++r) y[r0 + r] = b[r0 + r] + (s0[r] + s1[r]);
-}
-
-}  // namespace
-
 template <class S>
 const S* Mlp<S>::forward(const S* x, int batch) {
   if (batch <= 0) throw Error(HLR_ERR_INVALID_ARGUMENT, "Mlp::forward: batch must be > 0");
   reserve(batch);
   batch_ = batch;
   std::memcpy(act_[0].data(), x, sizeof(S) * static_cast<size_t>(inputs()) * batch);
-  for (int l = 0; l < layers(); ++l) {
-    const Activation a = l == layers() - 1 ? output_ : hidden_;
-    if (batch == 1) {
-      sparse_gemv(params_.data() + w_off_[l], params_.data() + b_off_[l], sizes_[l], sizes_[l + 1], act_[l].data(),
-                  nz_index_.data(), nz_value_.data(), act_[l + 1].data());
-      MapV y(act_[l + 1].data(), sizes_[l + 1]);
-      apply_activation(a, y);
-    } else {
-      MapM y(act_[l + 1].data(), sizes_[l + 1], batch);
-      Eigen::Map<const Mat> in(act_[l].data(), sizes_[l], batch);
-      y.noalias() = weight(l) * in;
-      y.colwise() += bias(l);
-      apply_activation(a, y);
-    }
-  }
+  const Ops<S>& k = kernels().ops<S>();
+  for (int l = 0; l < layers(); ++l)
+    k.forward(params_.data() + w_off_[l], params_.data() + b_off_[l], sizes_[l + 1], sizes_[l], act_[l].data(),
+              batch, l == layers() - 1 ? output_ : hidden_, act_[l + 1].data(), nz_index_.data(), nz_value_.data());
   return act_.back().data();
 }
 
 template <class S>
 void Mlp<S>::backward(const S* dy, S* dx, bool param_grads) {
   if (batch_ <= 0) throw Error(HLR_ERR_STATE, "Mlp::backward called before forward");
+  const Ops<S>& k = kernels().ops<S>();
   const int n = batch_;
   S* cur = delta_a_.data();
   S* other = delta_b_.data();
-  {
-    MapM d(cur, outputs(), n);
-    d = Eigen::Map<const Mat>(dy, outputs(), n);
-    times_derivative(output_, d, Eigen::Map<const Mat>(act_.back().data(), outputs(), n));
-  }
+  const size_t out_n = static_cast<size_t>(outputs()) * n;
+  std::memcpy(cur, dy, sizeof(S) * out_n);
+  k.times_derivative(output_, cur, act_.back().data(), out_n);
   for (int l = layers() - 1; l >= 0; --l) {
-    Eigen::Map<const Mat> dz(cur, sizes_[l + 1], n);
-    Eigen::Map<const Mat> in(act_[l].data(), sizes_[l], n);
-    if (param_grads) {
-      weight_grad(l).noalias() += dz * in.transpose();
-      bias_grad(l) += dz.rowwise().sum();
-    }
+    S* dw = param_grads ? grads_.data() + w_off_[l] : nullptr;
+    S* db = param_grads ? grads_.data() + b_off_[l] : nullptr;
+    S* prev = l > 0 ? other : dx;
+    k.backward(params_.data() + w_off_[l], cur, act_[l].data(), sizes_[l + 1], sizes_[l], n, dw, db, prev);
     if (l > 0) {
-      MapM prev(other, sizes_[l], n);
-      prev.noalias() = weight(l).transpose() * dz;
-      times_derivative(hidden_, prev, in);
+      k.times_derivative(hidden_, prev, act_[l].data(), static_cast<size_t>(sizes_[l]) * n);
       std::swap(cur, other);
-    } else if (dx) {
-      MapM(dx, sizes_[0], n).noalias() = weight(0).transpose() * dz;
     }
   }
 }
@@ -352,31 +255,23 @@ Adam<S>::Adam(size_t n, AdamConfig cfg) : cfg_(cfg), m_(n, S(0)), v_(n, S(0)), p
 
 template <class S>
 double Adam<S>::step(S* params, const S* grads) {
-  using Arr = Eigen::Array<S, Eigen::Dynamic, 1>;
-  const Eigen::Index n = static_cast<Eigen::Index>(m_.size());
+  const size_t n = m_.size();
   std::copy(params, params + n, p_.data());
   std::copy(grads, grads + n, g_.data());
-  Eigen::Map<Arr, Eigen::AlignedMax> p(p_.data(), n), m(m_.data(), n), v(v_.data(), n);
-  Eigen::Map<const Arr, Eigen::AlignedMax> g(g_.data(), n);
-  const double norm = std::sqrt(g.template cast<double>().square().sum());
-  S gscale = S(1);
-  if (cfg_.max_grad_norm > 0 && norm > cfg_.max_grad_norm) gscale = static_cast<S>(cfg_.max_grad_norm / (norm + 1e-12));
+  const Ops<S>& k = kernels().ops<S>();
+  const double norm = std::sqrt(k.sum_squares(g_.data(), n));
+  AdamStep<S> a;
+  a.gscale = S(1);
+  if (cfg_.max_grad_norm > 0 && norm > cfg_.max_grad_norm) a.gscale = static_cast<S>(cfg_.max_grad_norm / (norm + 1e-12));
   ++t_;
-  const S b1 = static_cast<S>(cfg_.beta1), b2 = static_cast<S>(cfg_.beta2);
+  a.b1 = static_cast<S>(cfg_.beta1), a.b2 = static_cast<S>(cfg_.beta2);
   const double bc1 = 1.0 - std::pow(cfg_.beta1, static_cast<double>(t_));
   const double bc2 = 1.0 - std::pow(cfg_.beta2, static_cast<double>(t_));
-  const S step = static_cast<S>(cfg_.lr / bc1);
-  const S inv_sqrt_bc2 = static_cast<S>(1.0 / std::sqrt(bc2));
-  const S eps = static_cast<S>(cfg_.eps);
-  if (cfg_.weight_decay > 0) p *= static_cast<S>(1.0 - cfg_.lr * cfg_.weight_decay);
-  if (gscale != S(1)) {
-    m = b1 * m + (S(1) - b1) * gscale * g;
-    v = b2 * v + (S(1) - b2) * (gscale * g).square();
-  } else {
-    m = b1 * m + (S(1) - b1) * g;
-    v = b2 * v + (S(1) - b2) * g.square();
-  }
-  p -= step * m / (v.sqrt() * inv_sqrt_bc2 + eps);
+  a.step = static_cast<S>(cfg_.lr / bc1);
+  a.inv_sqrt_bc2 = static_cast<S>(1.0 / std::sqrt(bc2));
+  a.eps = static_cast<S>(cfg_.eps);
+  a.decay = cfg_.weight_decay > 0 ? static_cast<S>(1.0 - cfg_.lr * cfg_.weight_decay) : S(1);
+  k.adam(p_.data(), m_.data(), v_.data(), g_.data(), n, a);
   std::copy(p_.data(), p_.data() + n, params);
   return norm;
 }
@@ -485,10 +380,7 @@ template void RunningNorm::normalize<float, double>(const float*, int, double*) 
 // ---------------------------------------------------------------- helpers
 template <class S>
 void polyak(S* target, const S* source, size_t n, S tau) {
-  using Arr = Eigen::Array<S, Eigen::Dynamic, 1>;
-  Eigen::Map<Arr> t(target, static_cast<Eigen::Index>(n));
-  Eigen::Map<const Arr> s(source, static_cast<Eigen::Index>(n));
-  t = (S(1) - tau) * t + tau * s;
+  kernels().ops<S>().polyak(target, source, n, tau);
 }
 
 template class Mlp<float>;

@@ -9,6 +9,8 @@
 #include <cstring>
 #include <limits>
 
+#include "kinematics.hpp"
+
 namespace highway {
 
 namespace {
@@ -45,6 +47,14 @@ double seconds_since(Clock::time_point t0) {
 }
 
 }  // namespace
+
+HILORL_CPU_TABLES(Kernels, kTables);
+
+const Kernels* kernels_for(hilorl::cpu::Target t) { return kTables.get(t); }
+const Kernels& kernels() {
+  static const Kernels& k = kTables.selected();
+  return k;
+}
 
 // ------------------------------------------------------------------ config
 
@@ -247,20 +257,11 @@ void Sim::begin_episode() {
 
 // ------------------------------------------------------------------ lanes and neighbours
 
-int32_t Sim::closest_lane(double y) const {
-  // argmin |y - lane_y(i)|, ties to the lower index (highway-env takes the first minimum)
-  const int32_t l = static_cast<int32_t>(std::ceil(y / cfg_.lane_width - 0.5));
-  return std::min(std::max(l, 0), cfg_.lanes_count - 1);
+RoadGeometry Sim::geometry() const {
+  return {cfg_.lane_width, cfg_.lanes_count, cfg_.ego_speed_range[0], cfg_.ego_speed_range[1]};
 }
-
-uint32_t Sim::lane_mask(double y) const {
-  uint32_t m = 0;
-  const int32_t c = closest_lane(y);
-  const double reach = cfg_.lane_width / 2 + k::kLaneMargin;
-  for (int32_t l = std::max(0, c - 1); l <= std::min(cfg_.lanes_count - 1, c + 1); ++l)
-    if (std::abs(y - lane_y(l)) <= reach) m |= 1u << l;
-  return m;
-}
+int32_t Sim::closest_lane(double y) const { return highway::closest_lane(geometry(), y); }
+uint32_t Sim::lane_mask(double y) const { return highway::lane_mask(geometry(), y); }
 
 void Sim::refresh() {
   const int32_t n = static_cast<int32_t>(v_.size());
@@ -454,38 +455,6 @@ void Sim::set_ego_action(double acc, double steering_angle) {
   v_[0].steer_tan = std::tan(steering_angle);
 }
 
-void Sim::move(Vehicle& c, double dt) const {
-  double acc = c.acc, st = c.steer_tan;
-  if (c.crashed) st = 0, acc = -c.speed;
-  if (!c.is_ego) {
-    if (c.speed > k::kMaxSpeed)
-      acc = std::min(acc, k::kMaxSpeed - c.speed);
-    else if (c.speed < k::kMinSpeed)
-      acc = std::max(acc, k::kMinSpeed - c.speed);
-  }
-  // Kinematic bicycle, explicit Euler: beta = atan(tan(delta) / 2).
-  const double tb = 0.5 * st;
-  const double cb = 1.0 / std::sqrt(1.0 + tb * tb), sb = tb * cb;
-  const double ch = c.cos_h, sh = c.sin_h;
-  c.x += c.speed * (ch * cb - sh * sb) * dt;
-  c.y += c.speed * (sh * cb + ch * sb) * dt;
-  if (c.has_impact) {
-    c.x += c.impact_x;
-    c.y += c.impact_y;
-    c.impact_x = c.impact_y = 0;
-    c.has_impact = 0;
-    c.crashed = 1;
-  }
-  c.heading += c.speed * sb / (k::kLength / 2) * dt;
-  c.cos_h = std::cos(c.heading);
-  c.sin_h = std::sin(c.heading);
-  c.speed += acc * dt;
-  if (c.is_ego)
-    c.speed = clampd(c.speed, cfg_.ego_speed_range[0], cfg_.ego_speed_range[1]);
-  else
-    c.timer += dt;
-}
-
 void Sim::collide() {
   culler_.candidates(v_, order_, dt_, pairs_);
   if (profiling_) prof_.candidate_pairs += pairs_.size();
@@ -515,11 +484,7 @@ void Sim::frame() {
     if (!v_[i].is_ego) idm_act(i);
   if (cfg_.steering_mode == SteeringMode::LateralSpeed) v_[0].steer_tan = ego_lateral_steering_tan();
   if (profiling_) t1 = Clock::now();
-  for (auto& c : v_) {
-    move(c, dt_);
-    c.lane = closest_lane(c.y);
-    c.lane_mask = lane_mask(c.y);
-  }
+  kernels().move_cars(v_.data(), v_.size(), dt_, geometry());
   if (profiling_) t2 = Clock::now();
   sort_order();
   if (profiling_) t3 = Clock::now();

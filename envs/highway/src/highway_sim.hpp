@@ -101,6 +101,8 @@ struct Profile {
   uint64_t frames = 0, mobil_calls = 0, candidate_pairs = 0, swept_hits = 0, fcl_calls = 0;
 };
 
+struct RoadGeometry;  // kinematics.hpp
+
 class Sim {
  public:
   explicit Sim(const Config& cfg);
@@ -165,7 +167,7 @@ class Sim {
   void begin_episode();
   void idm_act(int32_t i);
   void change_lane_policy(int32_t i);
-  void move(Vehicle& c, double dt) const;
+  RoadGeometry geometry() const;  // the configuration as the kinematics stage sees it
   void collide();
   void sort_order();
   void finish_step(StepOut& out);
