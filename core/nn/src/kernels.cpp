@@ -31,17 +31,11 @@ void times_derivative(Activation a, D&& d, const Y& y) {
     d.array() *= S(1) - y.array().square();
 }
 
-// 64 bytes: one AVX-512 register, or 2-4 narrower ones; the same on every target, so the rows
-// are split into blocks, vectors and a tail at the same places and each row sums its columns in
-// the same order (the targets differ by FMA only). kBlock vectors of sums stay in registers:
-// AVX-512 has 32, AVX2 and SSE2 16 (16 such vectors would spill there).
-#if defined(__AVX512F__)
-constexpr int kBlock = 16;
-#elif defined(__AVX__)
-constexpr int kBlock = 4;
-#else
-constexpr int kBlock = 2;
-#endif
+// 64 bytes: one AVX-512 register, or 2-4 narrower ones. The same on every target, so the rows
+// split into blocks, vectors and a tail at the same places and each row sums its columns in the
+// same order (the targets differ by FMA only). 16-vector blocks spill some sums on the
+// 16-register targets but stream 1 KB of each column at a time, which measured faster there than
+// blocks of 4 or 2.
 template <class S>
 struct VecOf;
 template <>
@@ -87,9 +81,8 @@ void sparse_gemv(const S* w, const S* b, int cols, int rows, const S* x, int* nz
     if (x[j] != S(0)) nz_index[nz] = j, nz_value[nz] = x[j], ++nz;
   constexpr int kLanes = static_cast<int>(sizeof(Vec<S>) / sizeof(S));
   int r0 = 0;
-  for (; r0 + kBlock * kLanes <= rows; r0 += kBlock * kLanes) gemv_rows<kBlock>(w, b, rows, r0, nz_index, nz_value, nz, y);
-  if constexpr (kBlock > 4)
-    for (; r0 + 4 * kLanes <= rows; r0 += 4 * kLanes) gemv_rows<4>(w, b, rows, r0, nz_index, nz_value, nz, y);
+  for (; r0 + 16 * kLanes <= rows; r0 += 16 * kLanes) gemv_rows<16>(w, b, rows, r0, nz_index, nz_value, nz, y);
+  for (; r0 + 4 * kLanes <= rows; r0 += 4 * kLanes) gemv_rows<4>(w, b, rows, r0, nz_index, nz_value, nz, y);
   for (; r0 + kLanes <= rows; r0 += kLanes) gemv_rows<1>(w, b, rows, r0, nz_index, nz_value, nz, y);
   // The rows left over (narrow output layers), in local sums: two chains over the columns, so
   // that neither waits on the other's adds nor on stores to y.
