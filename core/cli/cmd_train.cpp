@@ -2,8 +2,6 @@
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -18,14 +16,6 @@ namespace {
 std::atomic<bool> g_interrupt{false};
 
 void on_sigint(int) { g_interrupt = true; }
-
-std::string read_text(const std::string& path, const char* what) {
-  std::ifstream f(path);
-  if (!f) throw Error(std::string(what) + ": cannot read " + path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 std::string fmt_duration(double s) {
   char buf[32];
@@ -83,18 +73,13 @@ TrainOptions TrainSetup::options(const std::string& from_run) const {
   if (seed >= 0) s.push_back("seed=" + std::to_string(seed));
   if (workers > 0) s.push_back("workers=" + std::to_string(workers));
   TrainOptions o;
-  const std::string file = config_file.empty() ? "" : read_text(config_file, "--config");
+  const std::string file = config_file.empty() ? "" : read_config_file(config_file);
   if (from_run.empty()) {
-    o.config = resolve_run_config(env, file, s);
+    o.config = resolve_run_config(env, file, s, config_file);
   } else {
     if (!env.empty()) throw Error("--from: the environment is the source run's; drop --env (change its config with --set)");
-    nlohmann::json base;
-    try {
-      base = nlohmann::json::parse(read_text(from_run + "/config.json", "--from"));
-    } catch (const nlohmann::json::parse_error& e) {
-      throw Error(from_run + "/config.json: " + e.what());
-    }
-    o.config = resolve_run_config_over(base, file, s);
+    const nlohmann::json base = read_config_json(from_run + "/config.json");
+    o.config = resolve_run_config_over(base, file, s, config_file);
     o.from_run = from_run;
   }
   o.out_dir = out.empty() ? "runs/" + o.config["env"]["id"].get<std::string>() + "-s" + std::to_string(o.config["seed"].get<uint64_t>()) : out;

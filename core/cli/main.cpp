@@ -1,11 +1,12 @@
 #include <cstdio>
 #include <fstream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
 #include "hilorl/core/error.hpp"
+#include "hilorl/core/run_config.hpp"
+#include "hilorl/cpp/plugin.hpp"
 
 namespace hilorl::cli {
 
@@ -24,20 +25,16 @@ Registry& Context::registry() {
 
 std::string json_arg(const std::string& value, const std::string& what) {
   std::string text = value;
+  std::string where = what;
   size_t first = value.find_first_not_of(" \t\n");
   if (first == std::string::npos || value[first] != '{') {
     std::ifstream f(value);
-    if (!f) throw Error(what + ": '" + value + "' is neither a JSON object nor a readable file");
-    std::stringstream ss;
-    ss << f.rdbuf();
-    text = ss.str();
+    if (!f) throw Error(what + ": '" + sdk::excerpt(value, 120) + "' is neither a JSON object nor a readable file");
+    text = read_config_file(value);
+    where = what + " " + value;
   }
-  try {
-    auto j = nlohmann::json::parse(text);
-    if (!j.is_object()) throw Error(what + ": expected a JSON object");
-  } catch (const nlohmann::json::parse_error& e) {
-    throw Error(what + ": not valid JSON: " + e.what());
-  }
+  // Checked here as the components will read it: the text goes on as a C string.
+  if (!parse_config(text, where).is_object()) throw Error(where + ": expected a JSON object");
   return text;
 }
 

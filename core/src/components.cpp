@@ -12,7 +12,7 @@ std::string resolve_config(const hlr_component& c, const std::string& user_json)
   // The same validation the C++ helper applies inside plugins, done here once for every plugin
   // (including plugins written in plain C): invalid JSON and unknown keys never reach create().
   try {
-    sdk::Config cfg(user_json.c_str(), c.default_config_json ? c.default_config_json : "{}", c.id);
+    sdk::Config cfg(user_json, c.default_config_json ? c.default_config_json : "{}", c.id);
     return cfg.json_value().dump();
   } catch (const sdk::Error& e) {
     throw Error(e.what());

@@ -1,5 +1,8 @@
 #include "hilorl/core/run_config.hpp"
 
+#include <fstream>
+#include <sstream>
+
 #include "hilorl/core/error.hpp"
 #include "hilorl/cpp/plugin.hpp"
 
@@ -111,7 +114,7 @@ const char* kind(const json& j) {
 // number, a whole number, and where it is non-negative, a non-negative one.
 void check_kind(const json& def, const json& value, const std::string& path) {
   auto fail = [&](const std::string& want) {
-    throw Error("config key '" + path + "': expected " + want + ", got " + value.dump());
+    throw Error("config key '" + sdk::excerpt(path, 120) + "': expected " + want + ", got " + sdk::excerpt_value(value));
   };
   const std::string want = kind(def);
   if (want != kind(value)) fail((want == "object" ? "an " : "a ") + want);
@@ -131,7 +134,7 @@ void merge(json& base, const json& over, const std::string& where, bool free_for
   for (auto it = over.begin(); it != over.end(); ++it) {
     const std::string path = where + "." + it.key();
     if (!free_form && !base.contains(it.key())) {
-      std::string msg = "unknown config key '" + path + "'";
+      std::string msg = "unknown config key '" + sdk::excerpt(path, 120) + "'";
       std::string near = sdk::closest_key(it.key(), base);
       if (!near.empty()) msg += " (did you mean '" + near + "'?)";
       throw Error(msg);
@@ -149,36 +152,49 @@ void merge(json& base, const json& over, const std::string& where, bool free_for
 }
 
 json parse_set(const std::string& set) {
+  // The config is written out as JSON, so its keys and values are UTF-8 text.
+  try {
+    (void)json(set).dump();
+  } catch (const json::type_error&) {
+    throw Error("--set '" + sdk::excerpt(set, 120) + "': not valid UTF-8 text");
+  }
   size_t eq = set.find('=');
-  if (eq == std::string::npos || eq == 0) throw Error("--set '" + set + "': expected key=value");
+  if (eq == std::string::npos || eq == 0) throw Error("--set '" + sdk::excerpt(set, 120) + "': expected key=value");
   std::string path = set.substr(0, eq), text = set.substr(eq + 1);
+  const std::string where = "--set '" + sdk::excerpt(path, 120) + "'";
   json value;
   try {
-    value = json::parse(text);
-  } catch (const json::parse_error&) {
-    value = text;
+    value = parse_config(text, where);
+  } catch (const ConfigSyntaxError&) {
+    value = text;  // not JSON: the text itself
   }
   // "a.b.c" -> {"a": {"b": {"c": value}}}
-  json out = value;
-  size_t end = path.size();
-  while (true) {
-    size_t dot = path.rfind('.', end - 1);
-    std::string key = path.substr(dot == std::string::npos ? 0 : dot + 1, end - (dot == std::string::npos ? 0 : dot + 1));
-    if (key.empty()) throw Error("--set '" + set + "': empty key in '" + path + "'");
-    out = json{{key, out}};
+  std::vector<std::string> keys;
+  for (size_t start = 0;; ) {
+    const size_t dot = path.find('.', start);
+    keys.push_back(path.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+    if (keys.back().empty()) throw Error("--set '" + sdk::excerpt(set, 120) + "': empty key in '" + sdk::excerpt(path, 120) + "'");
     if (dot == std::string::npos) break;
-    end = dot;
+    start = dot + 1;
   }
+  if (keys.size() > static_cast<size_t>(sdk::kMaxConfigDepth))
+    throw Error(where + ": the key path is deeper than " + std::to_string(sdk::kMaxConfigDepth) + " levels");
+  json out = value;
+  for (auto k = keys.rbegin(); k != keys.rend(); ++k) out = json{{*k, std::move(out)}};
   return out;
 }
 
-json parse_file(const std::string& file_json) {
-  if (file_json.empty()) return json::object();
-  try {
-    return json::parse(file_json);
-  } catch (const json::parse_error& e) {
-    throw Error(std::string("run config is not valid JSON: ") + e.what());
-  }
+json parse_file(const std::string& file_json, const std::string& where) {
+  if (file_json.empty()) return json::object();  // no file
+  return parse_config(file_json, where);
+}
+
+// The environment id a config document names ("" when it names none).
+std::string env_id_in(const json& j, const std::string& where) {
+  if (!j.is_object() || !j.contains("env") || !j["env"].is_object() || !j["env"].contains("id")) return "";
+  const json& id = j["env"]["id"];
+  if (!id.is_string()) throw Error("config key '" + where + ".env.id': expected a string, got " + sdk::excerpt_value(id));
+  return id.get<std::string>();
 }
 
 void check(const json& cfg) {
@@ -194,26 +210,51 @@ json complete_run_config(const json& stored, const std::string& where) {
   return cfg;
 }
 
-json resolve_run_config_over(const json& base, const std::string& file_json, const std::vector<std::string>& sets) {
+json parse_config(std::string_view text, const std::string& where) {
+  try {
+    return sdk::parse_config(text, where);
+  } catch (const sdk::SyntaxError& e) {
+    throw ConfigSyntaxError(e.what());
+  } catch (const sdk::Error& e) {
+    throw Error(e.what());
+  }
+}
+
+std::string read_config_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw Error("cannot read config file " + path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string text = ss.str();
+  // An empty file is a mistake (a failed write, the wrong file), not a request for the defaults.
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw Error("config file " + path + " is empty");
+  return text;
+}
+
+json read_config_json(const std::string& path) { return parse_config(read_config_file(path), path); }
+
+json resolve_run_config_over(const json& base, const std::string& file_json, const std::vector<std::string>& sets,
+                             const std::string& file_name) {
   json cfg = complete_run_config(base, "base");
   const json id = cfg["env"]["id"];
-  merge(cfg, parse_file(file_json), "config");
+  merge(cfg, parse_file(file_json, file_name), "config");
   for (const auto& s : sets) merge(cfg, parse_set(s), "--set");
   if (cfg["env"]["id"] != id) throw Error("a fine-tuning config cannot change the environment (env.id " + id.dump() + ")");
   check(cfg);
   return cfg;
 }
 
-json resolve_run_config(const std::string& env_id, const std::string& file_json, const std::vector<std::string>& sets) {
+json resolve_run_config(const std::string& env_id, const std::string& file_json, const std::vector<std::string>& sets,
+                        const std::string& file_name) {
   json cfg = run_defaults();
-  json file = parse_file(file_json);
+  json file = parse_file(file_json, file_name);
   std::vector<json> set_objs;
   for (const auto& s : sets) set_objs.push_back(parse_set(s));
   // Which environment: --env, else the file's, else a set's, else the default.
   std::string id = env_id;
-  if (id.empty() && file.contains("env") && file["env"].contains("id")) id = file["env"]["id"].get<std::string>();
+  if (id.empty()) id = env_id_in(file, "config");
   for (const auto& s : set_objs)
-    if (s.contains("env") && s["env"].is_object() && s["env"].contains("id")) id = s["env"]["id"].get<std::string>();
+    if (std::string set_id = env_id_in(s, "--set"); !set_id.empty()) id = set_id;
   if (id.empty()) id = cfg["env"]["id"].get<std::string>();
   // The file's and the sets' environment config apply to the environment chosen, even when
   // they name another one (`--config fetch_pick_place.json --env env.fetch_ode` runs the

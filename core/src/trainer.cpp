@@ -769,7 +769,7 @@ void Trainer::load_checkpoint(const std::string& path) {
     const uint32_t version = read_state_header(r);
     std::string saved_config = r.get_string();
     // The worker count does not change results (rollouts are seeded per episode), so it may differ.
-    nlohmann::json a = complete_run_config(nlohmann::json::parse(saved_config), path), b = opt_.config;
+    nlohmann::json a = complete_run_config(parse_config(saved_config, path + " (its config)"), path), b = opt_.config;
     a.erase("workers");
     b.erase("workers");
     if (a != b)
@@ -824,29 +824,29 @@ void Trainer::load_from_run(const std::string& run_dir) {
   h_->sync_replicas(true);
 }
 
-std::unique_ptr<Trainer> Trainer::open_run(const Registry& registry, const std::string& run_dir, int workers) {
-  std::vector<uint8_t> text = read_file(run_dir + "/config.json");
-  TrainOptions o;
+Trainer::CheckpointHeader Trainer::read_checkpoint_header(const std::vector<uint8_t>& payload, const std::string& path) {
   try {
-    o.config = nlohmann::json::parse(text.begin(), text.end());
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(run_dir + "/config.json: " + e.what());
+    sdk::Reader r(payload.data(), payload.size(), path);
+    CheckpointHeader h;
+    h.version = read_state_header(r);
+    h.config = r.get_string();
+    h.stage = read_state(r, h.version).stage;
+    h.flat = r.get<uint8_t>() != 0;
+    return h;
+  } catch (const sdk::Error& e) {
+    throw Error(e.what());
   }
-  o.config = complete_run_config(o.config, run_dir + "/config.json");
+}
+
+std::unique_ptr<Trainer> Trainer::open_run(const Registry& registry, const std::string& run_dir, int workers) {
+  TrainOptions o;
+  o.config = complete_run_config(read_config_json(run_dir + "/config.json"), run_dir + "/config.json");
   // Load without re-running anything; the stored config must match the checkpoint's, so the
   // worker count is applied after the load.
   o.out_dir = run_dir;
   o.resume = true;
-  std::vector<uint8_t> ck = open_checkpoint(read_file(run_dir + "/checkpoint.bin"), run_dir + "/checkpoint.bin");
-  try {
-    sdk::Reader r(ck.data(), ck.size(), run_dir);
-    const uint32_t version = read_state_header(r);
-    r.get_string();  // the config, checked against config.json by the load
-    read_state(r, version);
-    o.flat = r.get<uint8_t>() != 0;
-  } catch (const sdk::Error& e) {
-    throw Error(e.what());
-  }
+  const std::string ck = run_dir + "/checkpoint.bin";
+  o.flat = read_checkpoint_header(open_checkpoint(read_file(ck), ck), ck).flat;
   if (workers > 0) o.config["workers"] = workers;
   return std::make_unique<Trainer>(registry, o);
 }

@@ -96,6 +96,15 @@ class Trainer {
   const std::string& out_dir() const { return opt_.out_dir; }
   // Load the final (or latest) state of a run directory for evaluation or synthesis.
   static std::unique_ptr<Trainer> open_run(const Registry& registry, const std::string& run_dir, int workers);
+  // What a checkpoint's payload (open_checkpoint's result) says before the components' state:
+  // its format version, the config it was written with (JSON text), the stage and whether it is
+  // a flat-baseline run. A truncated or malformed payload is an error naming `path`.
+  struct CheckpointHeader {
+    uint32_t version = 0;
+    std::string config, stage;
+    bool flat = false;
+  };
+  static CheckpointHeader read_checkpoint_header(const std::vector<uint8_t>& payload, const std::string& path);
 
  private:
   struct State;
