@@ -13,15 +13,8 @@ void add_plugins(CLI::App& app, Context& ctx) {
   cmd->callback([&ctx, json] {
     Registry& reg = ctx.registry();
     nlohmann::json out = nlohmann::json::array();
-    for (const auto& c : reg.components()) {
-      out.push_back({{"kind", c.kind_name()},
-                     {"id", c.component->id},
-                     {"description", c.component->description ? c.component->description : ""},
-                     {"file", c.library->path()},
-                     {"plugin", c.library->entry().name ? c.library->entry().name : ""},
-                     {"plugin_version", c.library->entry().version ? c.library->entry().version : ""},
-                     {"abi_version", c.library->abi_version()}});
-    }
+    for (const auto& c : reg.components())
+      out.push_back(component_listing(c.library->entry(), *c.component, c.library->path()));
     if (*json) {
       std::printf("%s\n", out.dump(2).c_str());
       return;

@@ -7,10 +7,14 @@
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
 
+#include <nlohmann/json.hpp>
+
 #include "hilorl/core/error.hpp"
+#include "hilorl/cpp/plugin.hpp"  // sdk::excerpt
 
 namespace fs = std::filesystem;
 
@@ -66,7 +70,64 @@ const char* kind_name(uint32_t kind) {
   }
 }
 
+nlohmann::json component_listing(const hlr_plugin& entry, const hlr_component& c, const std::string& file) {
+  return {{"kind", kind_name(c.kind)},
+          {"id", c.id},
+          {"description", c.description ? c.description : ""},
+          {"file", file},
+          {"plugin", entry.name ? entry.name : ""},
+          {"plugin_version", entry.version ? entry.version : ""},
+          {"abi_version", version_string(entry.abi)}};
+}
+
 std::string ComponentRecord::kind_name() const { return hilorl::kind_name(component->kind); }
+
+namespace {
+
+// The descriptor's text goes into JSON (`hilorl plugins --json`, run configs), which is UTF-8.
+bool valid_utf8(const char* s) {
+  try {
+    (void)nlohmann::json(s).dump();
+    return true;
+  } catch (const nlohmann::json::type_error&) {
+    return false;
+  }
+}
+
+// Ids are tokens written in configs and on command lines: "env.highway".
+bool valid_id(const char* id) {
+  for (const char* p = id; *p; ++p)
+    if (*p <= ' ' || *p > '~') return false;
+  return true;
+}
+
+}  // namespace
+
+void check_plugin_entry(const hlr_plugin& entry, const std::string& path) {
+  if (entry.abi.major != HLR_ABI_VERSION_MAJOR) {
+    hlr_version ours = HLR_ABI_VERSION_INIT;
+    throw Error("plugin " + path + " was built for hilorl ABI " + version_string(entry.abi) +
+                " but this runtime has ABI " + version_string(ours) + " (the major versions must match)");
+  }
+  if (entry.struct_size < sizeof(hlr_plugin) || !entry.components)
+    throw Error("plugin " + path + ": malformed hlr_plugin_entry (struct_size " +
+                std::to_string(entry.struct_size) + ", expected at least " + std::to_string(sizeof(hlr_plugin)) + ")");
+  for (const auto& [what, text] : {std::pair{"name", entry.name}, std::pair{"version", entry.version}})
+    if (text && !valid_utf8(text)) throw Error("plugin " + path + ": its " + what + " is not valid UTF-8");
+  for (uint32_t i = 0; i < entry.component_count; ++i) {
+    const hlr_component& c = entry.components[i];
+    if (!c.id || !*c.id || !c.create || !c.api)
+      throw Error("plugin " + path + ": component " + std::to_string(i) + " has no id, create function or api table");
+    if (!valid_id(c.id))
+      throw Error("plugin " + path + ": component " + std::to_string(i) + " has the id '" + sdk::excerpt(c.id) +
+                  "', which is not printable ASCII without spaces (like 'env.highway')");
+    if (c.description && !valid_utf8(c.description))
+      throw Error("plugin " + path + ": the description of component '" + c.id + "' is not valid UTF-8");
+    for (uint32_t j = 0; j < i; ++j)
+      if (std::strcmp(entry.components[j].id, c.id) == 0)
+        throw Error("component id '" + std::string(c.id) + "' appears twice in " + path);
+  }
+}
 
 std::shared_ptr<PluginLibrary> PluginLibrary::open(const std::string& path, const hlr_host* host) {
   std::error_code ec;
@@ -82,19 +143,7 @@ std::shared_ptr<PluginLibrary> PluginLibrary::open(const std::string& path, cons
   auto* entry = static_cast<const hlr_plugin*>(dlsym(handle, HLR_PLUGIN_ENTRY_SYMBOL));
   if (!entry)
     throw Error("not a hilorl plugin: " + path + " has no exported symbol '" HLR_PLUGIN_ENTRY_SYMBOL "'");
-  if (entry->abi.major != HLR_ABI_VERSION_MAJOR) {
-    hlr_version ours = HLR_ABI_VERSION_INIT;
-    throw Error("plugin " + path + " was built for hilorl ABI " + version_string(entry->abi) +
-                " but this runtime has ABI " + version_string(ours) + " (the major versions must match)");
-  }
-  if (entry->struct_size < sizeof(hlr_plugin) || !entry->components)
-    throw Error("plugin " + path + ": malformed hlr_plugin_entry (struct_size " +
-                std::to_string(entry->struct_size) + ", expected at least " + std::to_string(sizeof(hlr_plugin)) + ")");
-  for (uint32_t i = 0; i < entry->component_count; ++i) {
-    const hlr_component& c = entry->components[i];
-    if (!c.id || !*c.id || !c.create || !c.api)
-      throw Error("plugin " + path + ": component " + std::to_string(i) + " has no id, create function or api table");
-  }
+  check_plugin_entry(*entry, path);
   if (entry->init) {
     hlr_status st = entry->init(host);
     if (st != HLR_OK) throw Error("plugin " + path + ": init failed with status " + std::to_string(st));
@@ -120,9 +169,6 @@ void Registry::load_file(const std::string& path) {
   const hlr_plugin& e = lib->entry();
   for (uint32_t i = 0; i < e.component_count; ++i) {
     const hlr_component* c = &e.components[i];
-    for (uint32_t j = 0; j < i; ++j)
-      if (std::string(e.components[j].id) == c->id)
-        throw Error("component id '" + std::string(c->id) + "' appears twice in " + p);
     if (const ComponentRecord* other = find(c->id))
       throw Error("duplicate component id '" + std::string(c->id) + "': provided by both " +
                   other->library->path() + " and " + p);

@@ -6,6 +6,8 @@
 #include <functional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "hilorl/core/components.hpp"
 #include "hilorl/core/registry.hpp"
 
@@ -146,4 +148,76 @@ TEST(SearchPath, DefaultFindsTheShippedPlugins) {
   Registry r;
   r.load_search_path();
   EXPECT_NE(r.find("env.waypoints"), nullptr);
+}
+
+namespace {
+
+hlr_status no_create(const char*, const hlr_host*, void**, char*, uint32_t) { return HLR_ERR_UNSUPPORTED; }
+const int kApi = 0;
+
+// A valid descriptor in memory, to be damaged one field at a time.
+struct Descriptor {
+  hlr_component components[2] = {
+      {sizeof(hlr_component), HLR_KIND_ENV, "env.a", "A.", "{}", &no_create, &kApi},
+      {sizeof(hlr_component), HLR_KIND_POLICY, "policy.b", "B.", "{}", &no_create, &kApi}};
+  hlr_plugin entry{sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "mem", "0.1.0", nullptr, nullptr, 2, nullptr};
+  bool no_table = false;
+  std::string check() {
+    entry.components = no_table ? nullptr : components;  // set here: a copy's points at its own
+    return error_of([&] { check_plugin_entry(entry, "mem.so"); });
+  }
+};
+
+}  // namespace
+
+TEST(PluginEntry, TheLoadersChecksRunOnADescriptorInMemory) {
+  EXPECT_EQ(Descriptor().check(), "");
+  Descriptor d;
+  d.entry.abi.major += 1;
+  EXPECT_NE(d.check().find("plugin mem.so was built for hilorl ABI"), std::string::npos) << d.check();
+  d = Descriptor();
+  d.entry.struct_size = sizeof(hlr_plugin) - 4;
+  EXPECT_NE(d.check().find("mem.so: malformed hlr_plugin_entry (struct_size"), std::string::npos) << d.check();
+  d = Descriptor();
+  d.no_table = true;
+  EXPECT_NE(d.check().find("malformed hlr_plugin_entry"), std::string::npos) << d.check();
+  for (int field = 0; field < 4; ++field) {
+    d = Descriptor();
+    hlr_component& c = d.components[1];
+    if (field == 0) c.id = nullptr;
+    if (field == 1) c.id = "";
+    if (field == 2) c.create = nullptr;
+    if (field == 3) c.api = nullptr;
+    EXPECT_EQ(d.check(), "plugin mem.so: component 1 has no id, create function or api table") << field;
+  }
+  d = Descriptor();
+  d.components[1].id = "env.a";
+  EXPECT_EQ(d.check(), "component id 'env.a' appears twice in mem.so");
+}
+
+TEST(PluginEntry, TextIsUtf8AndIdsArePrintableTokens) {
+  // Found by fuzz_plugin_entry: such text broke `hilorl plugins --json` with the JSON library's
+  // exception ("invalid UTF-8 byte").
+  Descriptor d;
+  d.components[0].id = "env.\xff";
+  EXPECT_EQ(d.check(), "plugin mem.so: component 0 has the id 'env.\xff', which is not printable ASCII without spaces (like 'env.highway')");
+  for (const char* id : {"env a", "env.\n", "env.\x7f"}) {
+    d.components[0].id = id;
+    EXPECT_NE(d.check().find("is not printable ASCII"), std::string::npos) << id;
+  }
+  d = Descriptor();
+  d.components[1].description = "caf\xc3";
+  EXPECT_EQ(d.check(), "plugin mem.so: the description of component 'policy.b' is not valid UTF-8");
+  d = Descriptor();
+  d.entry.name = "\xc3\x28";
+  EXPECT_EQ(d.check(), "plugin mem.so: its name is not valid UTF-8");
+  d = Descriptor();
+  d.entry.version = "1.0\x80";
+  EXPECT_EQ(d.check(), "plugin mem.so: its version is not valid UTF-8");
+  // UTF-8 text and NULL optional text are fine, and the listing of an accepted one writes out.
+  d = Descriptor();
+  d.components[0].description = "caf\xc3\xa9";
+  d.entry.version = nullptr;
+  EXPECT_EQ(d.check(), "");
+  EXPECT_NE(component_listing(d.entry, d.components[0], "mem.so").dump().find("\"id\":\"env.a\""), std::string::npos);
 }

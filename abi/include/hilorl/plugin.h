@@ -35,8 +35,9 @@ typedef hlr_status (*hlr_create_fn)(const char* config_json, const hlr_host* hos
 typedef struct hlr_component {
   uint32_t struct_size;
   uint32_t kind;             /* HLR_KIND_* */
-  const char* id;            /* stable, unique across plugins: "env.highway", "policy.ddpg" */
-  const char* description;   /* one sentence */
+  const char* id;            /* stable, unique across plugins, printable ASCII without spaces:
+                              * "env.highway", "policy.ddpg" */
+  const char* description;   /* one sentence (UTF-8, as every string here) */
   /* Every config key with its default value, as a JSON object (the resolved config of an
    * instance created from "{}"). */
   const char* default_config_json;

@@ -10,9 +10,18 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "hilorl/abi.h"
 
 namespace hilorl {
+
+// The checks made on a plugin's hlr_plugin_entry before anything else of it is used (and before
+// its init runs): the ABI major version, the struct size, the component table, each component's
+// id, create function and api table, no id twice. Errors name `path`. Separate from open() so
+// that a descriptor can be checked without a library (the tests and the fuzzer build them in
+// memory).
+void check_plugin_entry(const hlr_plugin& entry, const std::string& path);
 
 // One loaded plugin library; unloads on destruction (after every instance made from it is gone,
 // which the shared_ptr held by each instance guarantees).
@@ -41,6 +50,9 @@ struct ComponentRecord {
 };
 
 const char* kind_name(uint32_t kind);
+// What `hilorl plugins` lists of a component of the plugin `entry` loaded from `file`: kind, id,
+// description, file, plugin name and version, ABI version.
+nlohmann::json component_listing(const hlr_plugin& entry, const hlr_component& c, const std::string& file);
 
 // The host's service table: logging to stderr at or above a level.
 const hlr_host* default_host();
