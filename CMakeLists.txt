@@ -17,6 +17,9 @@ option(HILORL_WERROR "Treat warnings as errors" OFF)
 option(HILORL_BUILD_TESTS "Build the tests" ON)
 option(HILORL_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(HILORL_NATIVE "Compile for the host CPU (-march=native): full vector width for Eigen" ON)
+set(HILORL_SANITIZE "" CACHE STRING
+    "Sanitizers for everything built, a list such as address,undefined (-fsanitize=...); empty: none")
+option(HILORL_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang as the compiler)" OFF)
 
 include(GNUInstallDirs)
 # Build tree mirrors the install tree, so the binary finds its plugins the same way in both.
@@ -37,6 +40,21 @@ if(HILORL_WERROR)
 endif()
 if(HILORL_NATIVE)
   add_compile_options(-march=native)
+endif()
+if(HILORL_SANITIZE)
+  # Compile and link flags for every target, executables, libhilorl.so and the plugins alike: a
+  # plugin links the shared sanitizer runtime that the executable loading it already has.
+  # Findings end the process (no recovery), so a test with one fails.
+  string(REPLACE ";" "," _sanitize "${HILORL_SANITIZE}")
+  add_compile_options(-fsanitize=${_sanitize} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${_sanitize})
+endif()
+if(HILORL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "HILORL_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++")
+  endif()
+  # Coverage feedback from all the code under test; only the fuzz targets link libFuzzer itself.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Threads REQUIRED)
