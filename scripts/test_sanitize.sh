@@ -1,0 +1,27 @@
+#!/bin/sh
+# The sanitizer pass of the tests: a second build in ./build-sanitize with AddressSanitizer and
+# UndefinedBehaviorSanitizer (GCC, HILORL_SANITIZE=address,undefined; no benchmarks), then the
+# tests of that subset under ctest. Any finding ends its process, so its test fails.
+# The subset: the core and its loader (test_foundation, with the test environments and the
+# deliberately broken plugins it loads), the config parser, the CLI, the embedding API
+# (libhilorl.so) with the C host and the faulty plugin's checks, and the fuzz corpora. Not yet here (they stay in the normal
+# build): core/nn's tests (hilorl_nn_tests segfaults while gtest lists its tests under the
+# sanitizers, not yet investigated), highway, the training loop, the C trainer, Fetch, the
+# conformance kit, the report and the experiment smoke runs.
+set -eu
+cd "$(dirname "$0")/.."
+jobs="${HILORL_JOBS:-2}"
+# Warnings are errors in the normal build only: with the sanitizers GCC 12 warns about its own
+# AVX-512 headers (_mm512_undefined_ps "used uninitialized").
+cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Release -DHILORL_WERROR=OFF -DHILORL_SANITIZE=address,undefined \
+  -DHILORL_BUILD_BENCHMARKS=OFF
+cmake --build build-sanitize -j"$jobs" --target hilorl hilorl_shared c_host test_foundation test_config_parse \
+  test_output_checks test_c_api fuzz_config_replay fuzz_checkpoint_replay fuzz_plugin_entry_replay
+# The tests of what was built: test_foundation's, test_config_parse's, the runtime's output
+# checks and the embedding API's statuses (with the faulty plugin), the CLI and C host tests, the
+# fuzz corpora (by name: ctest also lists the tests of the programs not built). Left out: the
+# Python hosts (an unsanitized python3 cannot load a sanitized libhilorl.so) and the two CLI
+# sweeps that train (they need the planner and policy plugins, not in this subset).
+ctest --test-dir build-sanitize --output-on-failure -j"$jobs" \
+  -R '^(Loader|PluginEntry|SearchPath|Config|ConfigParse|Blob|Fixture|OutputChecks|Statuses|CApi|cli_.*|c_host_steps_env|fuzz_corpus_.*)' \
+  -E '^(cli_bad_inputs_are_named|cli_plugin_faults_are_named)$'
