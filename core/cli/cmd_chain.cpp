@@ -21,34 +21,6 @@ namespace hilorl::cli {
 
 namespace {
 
-struct Segment {
-  bool done = false;
-  uint32_t steps = 0;
-  bool ended = false;  // the episode ended (truncated or terminated)
-};
-
-// Policy `pol` acts as option `skill` from the current state until the skill is done or the
-// episode ends.
-Segment run_option(Environment& env, Policy& pol, uint32_t skill, std::vector<double>& obs) {
-  Segment s;
-  std::vector<double> act(env.spec().action.dim);
-  pol.episode_start();
-  while (!s.ended) {
-    pol.act(1, obs.data(), false, act.data());
-    const hlr_step_result r = env.step(act.data(), obs.data());
-    ++s.steps;
-    double reward = 0;
-    uint32_t done = 0;
-    env.skill_status(skill, &reward, &done);
-    s.ended = r.terminated || r.truncated;
-    if (done) {
-      s.done = true;
-      break;
-    }
-  }
-  return s;
-}
-
 nlohmann::json stat_json(const std::vector<double>& xs) {
   if (xs.empty()) return nullptr;
   return summarise(xs).to_json();
@@ -117,7 +89,7 @@ void add_chain(CLI::App& app, Context& ctx) {
       env.reset(first + e, obs.data());
       bool ok = true;
       for (size_t j = 0; j < n && ok; ++j) {
-        const Segment s = run_option(env, *ref[chain[j]], chain[j], obs);
+        const OptionRun s = run_option(env, *ref[chain[j]], chain[j], obs);
         if (s.done) ref_steps[j].push_back(s.steps);
         ok = s.done && !(s.ended && j + 1 < n);
         if (!ok) ref_failed[j]++;
@@ -127,7 +99,7 @@ void add_chain(CLI::App& app, Context& ctx) {
       env.reset(first + e, obs.data());
       ok = true;
       for (size_t j = 0; j < n && ok; ++j) {
-        const Segment s = run_option(env, *w.options[chain[j]], chain[j], obs);
+        const OptionRun s = run_option(env, *w.options[chain[j]], chain[j], obs);
         ok = s.done && !(s.ended && j + 1 < n);
         own_after_own[j].push_back(ok ? 1.0 : 0.0);
       }
@@ -137,11 +109,11 @@ void add_chain(CLI::App& app, Context& ctx) {
         env.reset(first + e, obs.data());
         bool handed = true;
         for (size_t m = 0; m < j && handed; ++m) {
-          const Segment s = run_option(env, *ref[chain[m]], chain[m], obs);
+          const OptionRun s = run_option(env, *ref[chain[m]], chain[m], obs);
           handed = s.done && !s.ended;
         }
         if (!handed) break;
-        const Segment s = run_option(env, *w.options[chain[j]], chain[j], obs);
+        const OptionRun s = run_option(env, *w.options[chain[j]], chain[j], obs);
         own_ok[j].push_back(s.done ? 1.0 : 0.0);
         if (s.done) own_steps[j].push_back(s.steps);
       }
@@ -151,7 +123,7 @@ void add_chain(CLI::App& app, Context& ctx) {
         env.reset(first + e, obs.data());
         bool handed = true;
         for (size_t m = 0; m < j && handed; ++m) {
-          const Segment s = run_option(env, *w.options[chain[m]], chain[m], obs);
+          const OptionRun s = run_option(env, *w.options[chain[m]], chain[m], obs);
           handed = s.done && !s.ended;
         }
         if (!handed) break;

@@ -139,4 +139,21 @@ void Hierarchy::sync_replicas(bool options) {
   }
 }
 
+OptionRun run_option(Environment& env, Policy& policy, uint32_t skill, std::vector<double>& obs) {
+  OptionRun run;
+  std::vector<double> act(env.spec().action.dim);
+  policy.episode_start();
+  while (!run.done && !run.ended) {
+    policy.act(1, obs.data(), false, act.data());
+    const hlr_step_result r = env.step(act.data(), obs.data());
+    ++run.steps;
+    double reward = 0;
+    uint32_t done = 0;
+    env.skill_status(skill, &reward, &done);
+    run.done = done != 0;
+    run.ended = r.terminated || r.truncated;
+  }
+  return run;
+}
+
 }  // namespace hilorl

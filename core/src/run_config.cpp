@@ -31,7 +31,9 @@ const json& run_defaults() {
       "updates_per_step": 1,
       "keep_best": false,
       "restarts": 1,
-      "restart_episodes": 100
+      "restart_episodes": 100,
+      "handover": {},
+      "handover_share": 0.5
     },
     "planner_training": {"epochs": 30, "episodes": 16, "select": {"episodes": 0, "every": 1, "by": "return", "at_most": {}, "at_least": {}, "restarts": 1}},
     "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true, "option_reward": "skill+env", "train_planner": true, "reset_replay": false,
@@ -146,7 +148,7 @@ void merge(json& base, const json& over, const std::string& where, bool free_for
     if (slot.is_object() && it.value().is_object()) {
       // Free-form: a component's config, select's bounds (metric names the trainer checks) and
       // the per-skill option policies (skill names the hierarchy checks).
-      const bool free = it.key() == "config" || it.key() == "at_most" || it.key() == "at_least" ||
+      const bool free = it.key() == "config" || it.key() == "at_most" || it.key() == "at_least" || it.key() == "handover" ||
                         (top && it.key() == "options");
       merge(slot, it.value(), path, free_form || free, false);
     } else {
@@ -214,6 +216,7 @@ const Range kRanges[] = {
     {"workers", 1, kInf}, {"volley", 1, kInf},
     {"pretrain.episode_steps", 1, kInf}, {"pretrain.eval_every", 1, kInf}, {"pretrain.eval_episodes", 1, kInf},
     {"pretrain.success", 0, kInf}, {"pretrain.updates_per_step", 1, kInf}, {"pretrain.restarts", 1, kInf},
+    {"pretrain.handover_share", 0, 1},
     {"planner_training.episodes", 1, kInf}, {"joint.episodes", 1, kInf}, {"joint.alpha", 0, kInf},
     {"planner_training.select.every", 1, kInf}, {"planner_training.select.restarts", 1, kInf},
     {"joint.select.every", 1, kInf}, {"joint.select.restarts", 1, kInf},

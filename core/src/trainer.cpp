@@ -161,6 +161,7 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
     }
   }
   check_pretrain();
+  if (!opt_.flat) read_handover();
   if (!opt_.flat)
     for (const char* stage : {"planner_training", "joint"}) check_selection(stage);
   started_ = stage_started_ = last_report_ = now_seconds();
@@ -183,6 +184,37 @@ void Trainer::check_pretrain() const {
                 "or its best evaluation, not both");
   if (restarts > 1 && pc["restart_episodes"].get<uint32_t>() == 0)
     throw Error("config key 'pretrain.restart_episodes' must be at least 1: the best run is chosen on them");
+}
+
+// pretrain.handover names skills: {"reach": ["approach", "grab"]} starts a share of reach's
+// episodes where the learned approach and grab, run in that order, hand over. Each predecessor
+// pre-trains before the skill (skills pre-train in the environment's order).
+void Trainer::read_handover() {
+  const auto& names = h_->option_names();
+  handover_.assign(names.size(), {});
+  const auto index = [&](const std::string& name, const std::string& where) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    if (it == names.end()) {
+      std::string known;
+      for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+      throw Error("config key '" + where + "': no skill '" + name + "' (the skills: " + known + ")");
+    }
+    return static_cast<uint32_t>(it - names.begin());
+  };
+  for (const auto& [skill, chain] : opt_.config["pretrain"]["handover"].items()) {
+    const std::string where = "pretrain.handover." + skill;
+    const uint32_t k = index(skill, "pretrain.handover");
+    if (!chain.is_array() || chain.empty())
+      throw Error("config key '" + where + "': expected a non-empty list of skill names, got " + sdk::excerpt_value(chain));
+    for (const auto& p : chain) {
+      if (!p.is_string()) throw Error("config key '" + where + "': expected skill names, got " + sdk::excerpt_value(p));
+      const uint32_t j = index(p.get<std::string>(), where);
+      if (j >= k)
+        throw Error("config key '" + where + "': '" + p.get<std::string>() + "' pre-trains after '" + skill +
+                    "', so it cannot hand over to it");
+      handover_[k].push_back(j);
+    }
+  }
 }
 
 // Up front, so that a typo does not surface only after pre-training.
@@ -254,6 +286,32 @@ void Trainer::add_row(const std::string& stage, uint32_t epoch, const std::map<s
 
 // ------------------------------------------------------------------ stage 1: skills
 
+// A skill episode starts from the skill's own start states (skill_reset) or, for a share
+// pretrain.handover_share of them (drawn per episode seed), where the learned options of its
+// pretrain.handover predecessors leave the task's episode: from the task's start, each acting
+// until its done. A chain that fails starts from the skill's own states. Returns the
+// environment steps the predecessors took.
+uint64_t Trainer::start_skill_episode(uint32_t skill, uint64_t seed, std::vector<double>& obs) {
+  Worker& w = h_->master();
+  uint64_t steps = 0;
+  const double share = opt_.config["pretrain"]["handover_share"];
+  if (!handover_[skill].empty() && Rng{seed ^ 0x3C6EF372FE94F82Bull}.uniform() < share) {
+    w.env->reset(seed, obs.data());
+    bool handed = true;
+    for (uint32_t p : handover_[skill]) {
+      const OptionRun run = run_option(*w.env, *w.options[p], p, obs);
+      steps += run.steps;
+      if (!run.done || run.ended) {
+        handed = false;
+        break;
+      }
+    }
+    if (handed) return steps;
+  }
+  w.env->skill_reset(skill, seed, obs.data());
+  return steps;
+}
+
 double Trainer::skill_success(uint32_t skill, uint32_t episodes) {
   Worker& w = h_->master();
   const auto& pc = opt_.config["pretrain"];
@@ -261,7 +319,7 @@ double Trainer::skill_success(uint32_t skill, uint32_t episodes) {
   std::vector<double> obs(h_->obs_dim()), next(h_->obs_dim()), act(h_->act_dim());
   uint32_t ok = 0;
   for (uint32_t e = 0; e < episodes; ++e) {
-    w.env->skill_reset(skill, Rng::derive(opt_.config["seed"], 777) + e, obs.data());
+    start_skill_episode(skill, Rng::derive(opt_.config["seed"], 777) + e, obs);
     for (uint32_t t = 0; t < max_steps; ++t) {
       w.options[skill]->act(1, obs.data(), false, act.data());
       hlr_step_result r = w.env->step(act.data(), next.data());
@@ -309,7 +367,7 @@ void Trainer::pretrain() {
       uint32_t n_upd = 0;
       while (s_->skill_steps < chunk_end) {
         check_interrupt();
-        w.env->skill_reset(k, Rng::derive(seed, 10 + k) + s_->episodes, obs.data());
+        s_->env_steps += start_skill_episode(k, Rng::derive(seed, 10 + k) + s_->episodes, obs);
         pol.episode_start();
         ++s_->episodes;
         for (uint32_t t = 0; t < max_steps && s_->skill_steps < chunk_end; ++t) {

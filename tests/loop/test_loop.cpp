@@ -417,6 +417,76 @@ TEST(Loop, SelectionAndRestartConfigErrorsNameTheKey) {
             "config key 'joint.select.restarts' is 2, but 'joint.select.episodes' is 0: the best run is chosen by validation");
 }
 
+TEST(Loop, PreTrainingStartsASkillWhereItsPredecessorsHandOver) {
+  // pretrain.handover: go_to_b's episodes start where the learned go_to_a leaves the task's
+  // episode. Their steps count as environment steps, beside go_to_b's own; a share of 0 is the
+  // run without it, bit for bit; the same seed gives the same run.
+  auto pretrain_rows = [](const std::string& dir) {
+    size_t col = 0;
+    auto rows = csv_rows(dir + "/metrics.csv", "env_steps", col);
+    std::vector<std::pair<std::string, double>> out;
+    for (const auto& r : rows)
+      if (r[0].rfind("pretrain/", 0) == 0) out.emplace_back(r[0], std::stod(r[col]));
+    return out;
+  };
+  auto run = [](const std::string& name, std::vector<std::string> sets) {
+    std::string d = tmpdir(name);
+    sets.insert(sets.end(), {"pretrain.success=2", "pretrain.eval_episodes=5"});
+    TrainOptions o = small(d, sets);
+    o.pretrain_only = true;
+    Trainer t(registry(), o);
+    t.run();
+    return d;
+  };
+  const std::string chain = R"(pretrain.handover={"go_to_b": ["go_to_a"]})";
+  const std::string none = run("ho-none", {}), zero = run("ho-zero", {chain, "pretrain.handover_share=0"});
+  const std::string all = run("ho-all", {chain, "pretrain.handover_share=1"}),
+                    again = run("ho-again", {chain, "pretrain.handover_share=1"});
+  EXPECT_EQ(slurp(zero + "/metrics.csv"), slurp(none + "/metrics.csv"));
+  EXPECT_EQ(slurp(again + "/metrics.csv"), slurp(all + "/metrics.csv"));
+  const auto base = pretrain_rows(none), handed = pretrain_rows(all);
+  ASSERT_EQ(base.size(), handed.size());
+  // Three evaluations (every 500 of 1500 steps) per skill; go_to_a's rows are the same run.
+  ASSERT_EQ(base.size(), 6u);
+  for (size_t i = 0; i < base.size(); ++i) {
+    const double own = base[i].second - (i ? base[i - 1].second : 0);
+    const double with = handed[i].second - (i ? handed[i - 1].second : 0);
+    EXPECT_EQ(own, 500) << base[i].first << " " << i;
+    if (base[i].first == "pretrain/go_to_a")
+      EXPECT_EQ(with, own) << i;
+    else
+      EXPECT_GT(with, own) << i;  // go_to_a's steps to A, before each of go_to_b's episodes
+  }
+  for (const auto& d : {none, zero, all, again}) fs::remove_all(d);
+}
+
+TEST(Loop, HandOverConfigErrorsNameTheKey) {
+  auto message = [](std::vector<std::string> sets) {
+    std::string d = tmpdir("ho-bad");
+    try {
+      Trainer(registry(), small(d, sets));
+    } catch (const Error& e) {
+      fs::remove_all(d);
+      return std::string(e.what());
+    }
+    fs::remove_all(d);
+    return std::string("no error");
+  };
+  const std::string skills = "(the skills: go_to_a, go_to_b)";
+  EXPECT_EQ(message({R"(pretrain.handover={"go_to_c": ["go_to_a"]})"}),
+            "config key 'pretrain.handover': no skill 'go_to_c' " + skills);
+  EXPECT_EQ(message({R"(pretrain.handover={"go_to_b": ["go_to_x"]})"}),
+            "config key 'pretrain.handover.go_to_b': no skill 'go_to_x' " + skills);
+  EXPECT_EQ(message({R"(pretrain.handover={"go_to_a": ["go_to_b"]})"}),
+            "config key 'pretrain.handover.go_to_a': 'go_to_b' pre-trains after 'go_to_a', so it cannot hand over to it");
+  EXPECT_EQ(message({R"(pretrain.handover={"go_to_b": "go_to_a"})"}),
+            "config key 'pretrain.handover.go_to_b': expected a non-empty list of skill names, got \"go_to_a\"");
+  EXPECT_EQ(message({R"(pretrain.handover={"go_to_b": []})"}),
+            "config key 'pretrain.handover.go_to_b': expected a non-empty list of skill names, got []");
+  EXPECT_EQ(message({"pretrain.handover_share=1.5"}),
+            "config key 'pretrain.handover_share' is 1.5, outside its allowed range [0, 1]");
+}
+
 TEST(Loop, InterruptThenResumeIsBitForBit) {
   // Interrupted in the planner stage, in pre-training while a best-evaluated policy is kept
   // (go_to_b has peaked at its second-to-last evaluation, see the test above), in a skill's

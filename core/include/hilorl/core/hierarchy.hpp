@@ -41,6 +41,16 @@ struct OptionPolicy {
 };
 OptionPolicy option_policy(const nlohmann::json& cfg, const std::vector<std::string>& skills, uint32_t skill);
 
+// One option acting alone: `policy` acts deterministically as the option of skill `skill` from
+// the environment's current state (observation `obs`, updated in place) until the skill's done
+// test holds or the episode ends.
+struct OptionRun {
+  bool done = false;   // the skill's done test held
+  bool ended = false;  // the episode ended (terminated or truncated)
+  uint32_t steps = 0;
+};
+OptionRun run_option(Environment& env, Policy& policy, uint32_t skill, std::vector<double>& obs);
+
 class Hierarchy {
  public:
   // cfg: the resolved run config (run_config.hpp). `with_planner` = false builds only the

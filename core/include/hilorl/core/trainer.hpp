@@ -129,6 +129,8 @@ class Trainer {
   void load_pool(const std::string& dir);
   void check_interrupt() const;
   void check_pretrain() const;
+  void read_handover();
+  uint64_t start_skill_episode(uint32_t skill, uint64_t seed, std::vector<double>& obs);
   void check_selection(const std::string& stage) const;
   double validation_value(const EvalReport& v, const std::string& name) const;
   void report(const std::string& stage, uint32_t epoch, uint32_t epochs, const std::map<std::string, double>& m);
@@ -139,6 +141,8 @@ class Trainer {
   std::unique_ptr<Policy> flat_;
   std::unique_ptr<State> s_;
   std::vector<std::string> columns_;
+  // pretrain.handover: per skill, the skills whose learned options hand over to it, in order.
+  std::vector<std::vector<uint32_t>> handover_;
   double started_ = 0;
   // The progress display's ETA is per stage (and per resumed stage): the stage on display, the
   // epoch it was at when it began, when that was (about the previous report's time), and the
