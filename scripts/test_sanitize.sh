@@ -4,10 +4,12 @@
 # tests of that subset under ctest. Any finding ends its process, so its test fails.
 # The subset: the core and its loader (test_foundation, with the test environments and the
 # deliberately broken plugins it loads), the config parser, the CLI, the embedding API
-# (libhilorl.so) with the C host and the faulty plugin's checks, and the fuzz corpora. Not yet here (they stay in the normal
-# build): core/nn's tests (hilorl_nn_tests segfaults while gtest lists its tests under the
-# sanitizers, not yet investigated), highway, the training loop, the C trainer, Fetch, the
-# conformance kit, the report and the experiment smoke runs.
+# (libhilorl.so) with the C host and the faulty plugin's checks, the fuzz corpora, core/nn, the
+# DDPG learner and its plugin, the DLM planner, the interval predicates, highway (the simulation
+# and its plugin) and the automaton algorithms (Hopcroft, decision lists, the dot writer). Not
+# here (they stay in the normal build, for the time they take under the sanitizers): the
+# training loop and the tests that train (the C trainer, automaton synthesis, DDPG's learning
+# curve, 140 s here), Fetch, the conformance kit, the report and the experiment smoke runs.
 set -eu
 cd "$(dirname "$0")/.."
 jobs="${HILORL_JOBS:-2}"
@@ -16,12 +18,14 @@ jobs="${HILORL_JOBS:-2}"
 cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Release -DHILORL_WERROR=OFF -DHILORL_SANITIZE=address,undefined \
   -DHILORL_BUILD_BENCHMARKS=OFF
 cmake --build build-sanitize -j"$jobs" --target hilorl hilorl_shared c_host test_foundation test_config_parse \
-  test_output_checks test_c_api fuzz_config_replay fuzz_checkpoint_replay fuzz_plugin_entry_replay
-# The tests of what was built: test_foundation's, test_config_parse's, the runtime's output
-# checks and the embedding API's statuses (with the faulty plugin), the CLI and C host tests, the
-# fuzz corpora (by name: ctest also lists the tests of the programs not built). Left out: the
-# Python hosts (an unsanitized python3 cannot load a sanitized libhilorl.so) and the two CLI
-# sweeps that train (they need the planner and policy plugins, not in this subset).
+  test_output_checks test_c_api fuzz_config_replay fuzz_checkpoint_replay fuzz_plugin_entry_replay \
+  hilorl_nn_tests hilorl_ddpg_tests test_planner_dlm test_predicates_interval test_highway test_automaton
+# The tests of what was built, by suite (ctest also lists the tests of the programs not built).
+# Left out: the Python hosts (an unsanitized python3 cannot load a sanitized libhilorl.so), the
+# two CLI sweeps that train, and the tests above that train.
+suites='Loader|PluginEntry|SearchPath|Config|ConfigParse|Blob|Fixture|OutputChecks|Statuses|CApi'
+suites="$suites|Nn[A-Za-z]+|Ddpg|DdpgEngine|DlmModel|DlmPlanner|PredicatesInterval|Hopcroft|DecisionList|AutomatonDot"
+suites="$suites|Idm|Steering|Bicycle|Mobil|Initiation|Lanes|Spawning|Rectangles|Culling|Episode|Overtake|Skills|Performance|Plugin"
 ctest --test-dir build-sanitize --output-on-failure -j"$jobs" \
-  -R '^(Loader|PluginEntry|SearchPath|Config|ConfigParse|Blob|Fixture|OutputChecks|Statuses|CApi|cli_.*|c_host_steps_env|fuzz_corpus_.*)' \
-  -E '^(cli_bad_inputs_are_named|cli_plugin_faults_are_named)$'
+  -R "^(($suites)\\..*|cli_.*|c_host_steps_env|fuzz_corpus_.*)\$" \
+  -E '^(cli_bad_inputs_are_named|cli_plugin_faults_are_named|Ddpg\.ReachLearnsInAFewThousandSteps)$'

@@ -140,7 +140,7 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
   s_->rng = Rng::derive(cfg["seed"], 4);
   columns_ = {"stage", "epoch", "env_steps", "episodes", "mean_return", "mean_length", "success"};
   for (const auto& m : h_->metric_names()) columns_.push_back("m_" + m);
-  for (const char* c : {"skill_success", "policy_loss", "value_loss", "entropy", "approx_kl", "temperature", "critic_loss",
+  for (const char* c : {"skill_success", "confirm_success", "policy_loss", "value_loss", "entropy", "approx_kl", "temperature", "critic_loss",
                         "alone_return", "val_return", "val_success"})
     columns_.push_back(c);
   for (const auto& m : h_->metric_names()) columns_.push_back("val_m_" + m);
@@ -312,14 +312,14 @@ uint64_t Trainer::start_skill_episode(uint32_t skill, uint64_t seed, std::vector
   return steps;
 }
 
-double Trainer::skill_success(uint32_t skill, uint32_t episodes) {
+double Trainer::skill_success(uint32_t skill, uint32_t episodes, uint64_t stream) {
   Worker& w = h_->master();
   const auto& pc = opt_.config["pretrain"];
   const uint32_t max_steps = pc["episode_steps"];
   std::vector<double> obs(h_->obs_dim()), next(h_->obs_dim()), act(h_->act_dim());
   uint32_t ok = 0;
   for (uint32_t e = 0; e < episodes; ++e) {
-    start_skill_episode(skill, Rng::derive(opt_.config["seed"], 777) + e, obs);
+    start_skill_episode(skill, Rng::derive(opt_.config["seed"], stream) + e, obs);
     for (uint32_t t = 0; t < max_steps; ++t) {
       w.options[skill]->act(1, obs.data(), false, act.data());
       hlr_step_result r = w.env->step(act.data(), next.data());
@@ -342,6 +342,7 @@ void Trainer::pretrain() {
   const uint64_t budget = pc["steps"], eval_every = pc["eval_every"];
   const uint32_t max_steps = pc["episode_steps"], eval_eps = pc["eval_episodes"], ups = pc["updates_per_step"];
   const double target = pc["success"];
+  const uint32_t confirm_eps = pc["confirm_episodes"];
   const bool keep_best = pc["keep_best"];
   // A skill that misses its success target within the budget is trained again from its start,
   // up to pretrain.restarts runs (each on its own episodes: skill_steps runs on across them), and
@@ -386,11 +387,18 @@ void Trainer::pretrain() {
         }
       }
       double success = skill_success(k, eval_eps);
+      std::map<std::string, double> m{{"skill_success", success}};
       reached = success >= target;
+      if (reached && confirm_eps) {
+        // An evaluation that reaches the target may be a lucky one on its few episodes: the
+        // skill stops only if it holds on fresh ones too, and is scored by those.
+        success = skill_success(k, confirm_eps, kConfirmStream);
+        m["confirm_success"] = success;
+        reached = success >= target;
+      }
       ++s_->epoch;
       if (keep_best && !reached && (s_->best.empty() || success >= s_->best_score))
         s_->best_score = success, s_->best_epoch = s_->epoch, s_->best = pol.save(HLR_POLICY_SAVE_REPLAY);
-      std::map<std::string, double> m{{"skill_success", success}};
       if (n_upd) m["critic_loss"] = critic_loss / n_upd;
       const bool run_ends = !reached && s_->skill_steps == run_end;
       if (restarts > 1 && run_ends) {

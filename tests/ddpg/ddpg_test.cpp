@@ -316,6 +316,11 @@ TEST(DdpgEngine, NoAllocationInActOrUpdateAfterWarmUp) {
   g_counting = false;
   EXPECT_EQ(g_mallocs.load(), 0);
   EXPECT_EQ(d.replay_size(), 305u);
+  // The counter works: saving the policy allocates its blob.
+  g_counting = true;
+  (void)d.save(0);
+  g_counting = false;
+  EXPECT_GT(g_mallocs.load(), 0);
 }
 
 }  // namespace

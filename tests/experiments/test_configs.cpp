@@ -86,6 +86,14 @@ TEST(Experiments, EachResolvesToTheConfigItsRowReports) {
     } else {
       EXPECT_EQ(c["options"], json::object()) << where;
     }
+    if (*r.task && std::string(r.file).find("_scripted_options") == std::string::npos) {
+      // The learned options pre-train also from their predecessors' hand-overs, along the chain
+      // the task's planner uses: lift only where the task asks for it.
+      json chain = {{"grab", {"approach"}}, {"reach", {"approach", "grab"}}};
+      if (r.initiation_sets) chain["lift"] = {"approach", "grab"}, chain["reach"] = {"approach", "grab", "lift"};
+      EXPECT_EQ(c["pretrain"]["handover"], chain) << where;
+      EXPECT_EQ(c["pretrain"]["handover_share"], 0.5) << where;
+    }
     if (std::string(r.file).find("_expert") != std::string::npos) {
       ASSERT_EQ(c["predicates"].size(), 2u) << where;
       EXPECT_EQ(c["predicates"][1]["id"], "predicates.fetch_expert") << where;

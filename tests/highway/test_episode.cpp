@@ -7,20 +7,11 @@
 #include <cstdlib>
 #include <new>
 
+#include "../common/alloc_counter.hpp"  // to check that a step allocates nothing after warm-up
 #include "drivers.hpp"
 #include "highway_sim.hpp"
 
 using namespace highway;
-
-// Count heap allocations to check that a step allocates nothing after warm-up.
-static std::atomic<uint64_t> g_allocs{0};
-void* operator new(std::size_t n) {
-  ++g_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -580,15 +571,23 @@ TEST(Performance, StepsDoNotAllocateAfterWarmUp) {
   sim.reset(21);
   double o[kObsDim];
   for (int t = 0; t < 5; ++t) sim.step(0, 0);  // warm-up
-  const uint64_t before = g_allocs.load();
+  g_mallocs = 0;
+  g_counting = true;
   uint32_t merges_available = 0;
   for (int t = 0; t < 50; ++t) {
     sim.observe(o);
     for (uint32_t k = 0; k < kSkillCount; ++k) merges_available += k >= kMergeLeft && sim.skill_available(k);
     sim.step(drivers::idm_action(o, 25), 0);
   }
-  EXPECT_EQ(g_allocs.load() - before, 0u);  // the initiation sets too: they are asked every decision
+  g_counting = false;
+  EXPECT_EQ(g_mallocs.load(), 0);  // the initiation sets too: they are asked every decision
   EXPECT_GT(merges_available, 0u);
+  // The counter works: a copy of the traffic allocates.
+  g_counting = true;
+  const auto copy = sim.vehicles();
+  g_counting = false;
+  EXPECT_GT(g_mallocs.load(), 0);
+  EXPECT_EQ(copy.size(), sim.vehicles().size());
 }
 
 TEST(Steering, LateralSpeedModeTracksTheCommand) {

@@ -89,8 +89,10 @@ class Trainer {
   // The environment seed of evaluation episode i is evaluation_seed() + i.
   uint64_t evaluation_seed() const;
   // The pre-training evaluation of option `skill`: the fraction of `episodes` seeded skill
-  // episodes (deterministic actions) that reach the skill's done test.
-  double skill_success(uint32_t skill, uint32_t episodes);
+  // episodes (deterministic actions) that reach the skill's done test; `stream` names their
+  // seeds (the evaluation's, or pretrain.confirm_episodes' fresh ones).
+  static constexpr uint64_t kEvalStream = 777, kConfirmStream = 778;
+  double skill_success(uint32_t skill, uint32_t episodes, uint64_t stream = kEvalStream);
   // Option `skill` acting alone on `episodes` of the environment's own episodes (deterministic,
   // the episodes pretrain.restarts compares its runs on).
   EvalReport evaluate_option(uint32_t skill, uint32_t episodes);
