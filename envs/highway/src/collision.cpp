@@ -17,14 +17,19 @@ struct Poly {
   double px[5], py[5];  // closed: the first corner repeated
 };
 
-Poly polygon(const Rect& r) {
+Poly polygon(const Rect& r, bool numpy_order) {
   const double hl = r.length / 2, hw = r.width / 2;
   const double c = std::cos(r.heading), s = std::sin(r.heading);
   const double lx[4] = {-hl, -hl, hl, hl}, ly[4] = {-hw, hw, hw, -hw};
   Poly p;
   for (int i = 0; i < 4; ++i) {
-    p.px[i] = r.x + c * lx[i] - s * ly[i];
-    p.py[i] = r.y + s * lx[i] + c * ly[i];
+    if (numpy_order) {  // (rotation @ corners) + position
+      p.px[i] = (c * lx[i] - s * ly[i]) + r.x;
+      p.py[i] = (s * lx[i] + c * ly[i]) + r.y;
+    } else {
+      p.px[i] = r.x + c * lx[i] - s * ly[i];
+      p.py[i] = r.y + s * lx[i] + c * ly[i];
+    }
   }
   p.px[4] = p.px[0];
   p.py[4] = p.py[0];
@@ -41,14 +46,18 @@ void project(const Poly& p, double nx, double ny, double& lo, double& hi) {
   }
 }
 
-double interval_distance(double min_a, double max_a, double min_b, double max_b) {
+double interval_distance(double min_a, double max_a, double min_b, double max_b, bool numpy_order) {
+  // highway-env's: negative when the intervals overlap. Ours picks the other branch when a starts
+  // inside b, which only changes the overlap depth (and so the push-apart vector).
+  if (numpy_order) return min_a < min_b ? min_b - max_a : min_a - max_b;
   return min_a < max_b ? min_b - max_a : min_a - max_b;
 }
 
 }  // namespace
 
-SatResult sat_test(const Rect& ra, const Rect& rb, double dax, double day, double dbx, double dby) {
-  const Poly a = polygon(ra), b = polygon(rb);
+SatResult sat_test(const Rect& ra, const Rect& rb, double dax, double day, double dbx, double dby,
+                   bool numpy_order) {
+  const Poly a = polygon(ra, numpy_order), b = polygon(rb, numpy_order);
   SatResult out;
   bool intersecting = true, will_intersect = true;
   double min_distance = std::numeric_limits<double>::infinity();
@@ -56,7 +65,8 @@ SatResult sat_test(const Rect& ra, const Rect& rb, double dax, double day, doubl
   // Centres as highway-env computes them (mean of the four corners).
   double cax = 0, cay = 0, cbx = 0, cby = 0;
   for (int i = 0; i < 4; ++i) cax += a.px[i], cay += a.py[i], cbx += b.px[i], cby += b.py[i];
-  const double ddx = (cax - cbx) / 4, ddy = (cay - cby) / 4;
+  const double ddx = numpy_order ? cax / 4 - cbx / 4 : (cax - cbx) / 4;
+  const double ddy = numpy_order ? cay / 4 - cby / 4 : (cay - cby) / 4;
   const Poly* polys[2] = {&a, &b};
   for (const Poly* pg : polys) {
     for (int e = 0; e < 4 && (intersecting || will_intersect); ++e) {
@@ -66,13 +76,13 @@ SatResult sat_test(const Rect& ra, const Rect& rb, double dax, double day, doubl
       double min_a, max_a, min_b, max_b;
       project(a, nx, ny, min_a, max_a);
       project(b, nx, ny, min_b, max_b);
-      if (interval_distance(min_a, max_a, min_b, max_b) > 0) intersecting = false;
+      if (interval_distance(min_a, max_a, min_b, max_b, numpy_order) > 0) intersecting = false;
       const double vp = nx * (dax - dbx) + ny * (day - dby);
       if (vp < 0)
         min_a += vp;
       else
         max_a += vp;
-      const double dist = interval_distance(min_a, max_a, min_b, max_b);
+      const double dist = interval_distance(min_a, max_a, min_b, max_b, numpy_order);
       if (dist > 0) will_intersect = false;
       if (!intersecting && !will_intersect) break;
       if (std::abs(dist) < min_distance) {

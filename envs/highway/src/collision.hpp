@@ -25,7 +25,10 @@ struct SatResult {
 
 // highway-env's are_polygons_intersecting on two rectangles: a moves by (dax, day), b by
 // (dbx, dby). Touching rectangles count as intersecting (interval distance 0 is not > 0).
-SatResult sat_test(const Rect& a, const Rect& b, double dax, double day, double dbx, double dby);
+// `numpy_order`: highway-env's exact arithmetic (corners and centres in numpy's order of
+// operations, its interval distance) for compat "highway-env".
+SatResult sat_test(const Rect& a, const Rect& b, double dax, double day, double dbx, double dby,
+                   bool numpy_order = false);
 
 // FCL box-box narrowphase (boxes of height 1.5 m on the ground plane).
 class FclNarrowphase {

@@ -28,6 +28,13 @@ double wrap_to_pi(double x) {
   return x - 2 * kPi * std::floor((x + kPi) / (2 * kPi));
 }
 
+// highway-env's ((x + pi) % 2 pi) - pi with Python's float modulo, rounding included.
+double wrap_to_pi_python(double x) {
+  double m = std::fmod(x + kPi, 2 * kPi);
+  if (m < 0) m += 2 * kPi;
+  return m - kPi;
+}
+
 double clampd(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 
 void need_finite(const char* key, double x) {
@@ -113,6 +120,8 @@ void Config::validate() const {
   need_range("overtake_speed_range", overtake_speed_range, false);
   if (overtake_speed_range[0] < 0) throw ConfigError("overtake_speed_range", "must be >= 0");
   need_finite("success_reward", success_reward);
+  if (highway_env_compat() && steering_mode != SteeringMode::Angle)
+    throw ConfigError("steering_mode", "must be \"angle\" with compat \"highway-env\" (highway-env steers by angle)");
   if (scenario == Scenario::Overtake && lanes_count < 2)
     throw ConfigError("lanes_count", "the overtake scenario needs at least 2 lanes");
 }
@@ -238,6 +247,15 @@ void Sim::reset(uint64_t seed) {
   begin_episode();
 }
 
+void Sim::load_scene(const std::vector<Vehicle>& cars) {
+  if (cars.empty() || !cars[0].is_ego) throw std::invalid_argument("load_scene: the first car must be the ego");
+  for (size_t i = 1; i < cars.size(); ++i)
+    if (cars[i].is_ego) throw std::invalid_argument("load_scene: car " + std::to_string(i) + " is a second ego");
+  v_ = cars;
+  overtake_car_ = -1;
+  begin_episode();
+}
+
 void Sim::begin_episode() {
   refresh();
   time_ = 0;
@@ -258,7 +276,8 @@ void Sim::begin_episode() {
 // ------------------------------------------------------------------ lanes and neighbours
 
 RoadGeometry Sim::geometry() const {
-  return {cfg_.lane_width, cfg_.lanes_count, cfg_.ego_speed_range[0], cfg_.ego_speed_range[1]};
+  return {cfg_.lane_width, cfg_.lanes_count, cfg_.ego_speed_range[0], cfg_.ego_speed_range[1],
+          cfg_.highway_env_compat()};
 }
 int32_t Sim::closest_lane(double y) const { return highway::closest_lane(geometry(), y); }
 uint32_t Sim::lane_mask(double y) const { return highway::lane_mask(geometry(), y); }
@@ -345,7 +364,10 @@ double Sim::desired_gap(int32_t ego, int32_t front) const {
 double Sim::idm_acceleration(int32_t self, int32_t ego, int32_t front) const {
   if (ego < 0) return 0;
   const Vehicle& e = v_[ego];
-  const double target = clampd(e.is_ego ? cfg_.speed_limit : e.target_speed, 0, cfg_.speed_limit);
+  // highway-env's continuous ego has no target speed (0): every car then predicts it to brake
+  // hard and refuses to cut in front of it. Ours predicts it as a car at the speed limit.
+  const double ego_target = cfg_.highway_env_compat() ? 0.0 : cfg_.speed_limit;
+  const double target = clampd(e.is_ego ? ego_target : e.target_speed, 0, cfg_.speed_limit);
   // (v / v0)^delta as exp(delta log(v / v0)): half the cost of pow, and 0 at v = 0 as well.
   const double ratio = std::max(e.speed, 0.0) / std::abs(not_zero(target));
   double a = k::kComfortAccMax * (1 - std::exp(v_[self].delta * std::log(ratio)));
@@ -412,7 +434,8 @@ double Sim::idm_steering_tan(int32_t i, int32_t lane) const {
   const double lateral_speed_command = -k::kKpLateral * lateral;
   const double heading_command = std::asin(clampd(lateral_speed_command / not_zero(c.speed), -1, 1));
   const double heading_ref = clampd(heading_command, -kPi / 4, kPi / 4);  // the lane heading is 0
-  const double heading_rate_command = k::kKpHeading * wrap_to_pi(heading_ref - c.heading);
+  const double err = heading_ref - c.heading;
+  const double heading_rate_command = k::kKpHeading * (cfg_.highway_env_compat() ? wrap_to_pi_python(err) : wrap_to_pi(err));
   const double s = clampd(k::kLength / 2 / not_zero(c.speed) * heading_rate_command, -1, 1);
   // steering = atan(2 tan(asin(s))) clipped to +-pi/3; the model only needs its tangent.
   const double t = std::abs(s) < 1 ? 2 * s / std::sqrt(1 - s * s) : std::copysign(k::kMaxSteeringTan, s);
@@ -442,10 +465,15 @@ void Sim::idm_act(int32_t i) {
   if (c.crashed) return;
   if (c.enable_lane_change) change_lane_policy(i);
   c.steer_tan = idm_steering_tan(i, c.target_lane);
+  c.acc = idm_command(i);
+}
+
+double Sim::idm_command(int32_t i) const {
+  const Vehicle& c = v_[i];
   double a = idm_acceleration(i, i, front_in(i, c.lane));
   // While changing lanes, respect the leaders of both lanes.
   if (c.lane != c.target_lane) a = std::min(a, idm_acceleration(i, i, front_in(i, c.target_lane)));
-  c.acc = clampd(a, -k::kAccMax, k::kAccMax);
+  return clampd(a, -k::kAccMax, k::kAccMax);
 }
 
 // ------------------------------------------------------------------ kinematics and frames
@@ -458,6 +486,7 @@ void Sim::set_ego_action(double acc, double steering_angle) {
 void Sim::collide() {
   culler_.candidates(v_, order_, dt_, pairs_);
   if (profiling_) prof_.candidate_pairs += pairs_.size();
+  if (cfg_.highway_env_compat()) return collide_highway_env();
   for (const auto& [pi, pj] : pairs_) {
     // Test each pair in a physical order (rear car first), not by id: the outcome then does not
     // depend on how the cars are numbered either.
@@ -473,6 +502,26 @@ void Sim::collide() {
     a.impact_x += r.tx / 2, a.impact_y += r.ty / 2, a.has_impact = 1;
     b.impact_x -= r.tx / 2, b.impact_y -= r.ty / 2, b.has_impact = 1;
     if (narrow_.intersecting(rect_of(a), rect_of(b))) a.crashed = b.crashed = 1;
+  }
+}
+
+void Sim::collide_highway_env() {
+  // highway-env's Road.step: pairs in list (id) order, the lower id first; its distance
+  // pre-check uses the lower id's speed only (so it may skip a pair the swept test would catch);
+  // a later push replaces an earlier one; "intersecting now" is the separating-axis answer.
+  static const double diag = std::sqrt(k::kLength * k::kLength + k::kWidth * k::kWidth);
+  for (const auto& [i, j] : pairs_) {
+    Vehicle& a = v_[i];
+    Vehicle& b = v_[j];
+    if (std::hypot(b.x - a.x, b.y - a.y) > diag + a.speed * dt_) continue;
+    const SatResult r = sat_test(rect_of(a), rect_of(b), a.speed * a.cos_h * dt_, a.speed * a.sin_h * dt_,
+                                 b.speed * b.cos_h * dt_, b.speed * b.sin_h * dt_, true);
+    if (r.will_intersect) {
+      if (profiling_) ++prof_.swept_hits;
+      a.impact_x = r.tx / 2, a.impact_y = r.ty / 2, a.has_impact = 1;
+      b.impact_x = -r.tx / 2, b.impact_y = -r.ty / 2, b.has_impact = 1;
+    }
+    if (r.intersecting) a.crashed = b.crashed = 1;
   }
 }
 
@@ -502,7 +551,9 @@ void Sim::frame() {
 bool Sim::ego_on_road() const {
   const Vehicle& e = v_[0];
   const double lat = e.y - lane_y(closest_lane(e.y));
-  return std::abs(lat) <= cfg_.lane_width / 2 && e.x >= 0 && e.x < cfg_.road_length;
+  // highway-env's lane.on_lane counts a car length beyond either end of the road.
+  const double margin = cfg_.highway_env_compat() ? k::kLength : 0.0;
+  return std::abs(lat) <= cfg_.lane_width / 2 && e.x >= -margin && e.x < cfg_.road_length + margin;
 }
 
 StepOut Sim::step(double accel_action, double steer_action) {
@@ -525,7 +576,10 @@ void Sim::finish_step(StepOut& out) {
   const Vehicle& e = v_[0];
   const bool on_road = ego_on_road();
   if (e.crashed) crashed_ = true;
-  if (!on_road && cfg_.offroad_terminal) offroad_ = crashed_ = true;
+  if (!on_road && cfg_.offroad_terminal) {
+    offroad_ = true;
+    if (!cfg_.highway_env_compat()) crashed_ = true;  // highway-env ends the episode but not as a crash
+  }
   const double forward = e.speed * std::cos(e.heading);
   sum_speed_ += std::abs(e.speed);
   sum_forward_ += forward;
@@ -538,7 +592,7 @@ void Sim::finish_step(StepOut& out) {
   if (cfg_.normalize_reward)
     r = (r - cfg_.collision_reward) / (cfg_.high_speed_reward + cfg_.right_lane_reward - cfg_.collision_reward);
   if (!on_road) r = 0;
-  bool terminated = crashed_;
+  bool terminated = crashed_ || offroad_;
   if (cfg_.scenario == Scenario::Overtake) {
     if (overtake_car_ >= 0 && e.x - v_[overtake_car_].x > k::kLength) passed_ = true;
     const bool back = e.lane == start_lane_ && std::abs(e.y - lane_y(start_lane_)) <= 0.1 * cfg_.lane_width;

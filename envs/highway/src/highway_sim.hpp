@@ -20,6 +20,9 @@ enum class ObsKind : uint32_t { Relational = 0, Kinematics = 1 };
 // How action[1] drives the ego: a steering angle (highway-env), or a lateral-speed command that
 // the ego's own heading controller (the IDM cars' one) turns into steering.
 enum class SteeringMode : uint32_t { Angle = 0, LateralSpeed = 1 };
+// Which behaviour the documented differences from highway-env take: ours (README.md) or
+// highway-env 1.12's own, so that its published numbers can be reproduced here.
+enum class Compat : uint32_t { None = 0, HighwayEnv = 1 };
 
 // A bad configuration value; `key` names the config key.
 struct ConfigError : std::invalid_argument {
@@ -66,7 +69,9 @@ struct Config {
   double success_reward = 1.0;                   // added on the step that succeeds (overtake)
   bool terminate_on_success = true;
   Culling collision_culling = Culling::Sweep;
+  Compat compat = Compat::None;
 
+  bool highway_env_compat() const { return compat == Compat::HighwayEnv; }
   void validate() const;  // throws ConfigError naming the key
   uint32_t max_episode_steps() const;
   int32_t frames_per_step() const;
@@ -137,6 +142,9 @@ class Sim {
   void refresh();  // recompute lanes, masks, heading cos / sin and the x order after editing vehicles()
   void frame();    // one simulation frame: every car decides, every car moves, collisions
   void set_ego_action(double acc, double steering_angle);
+  // Start an episode from these cars (the ego first, as reset() spawns them) instead of spawning:
+  // replays a recorded scene. Throws std::invalid_argument on a scene without exactly one ego.
+  void load_scene(const std::vector<Vehicle>& cars);
   int32_t closest_lane(double y) const;
   uint32_t lane_mask(double y) const;
   // highway-env's IDMVehicle.acceleration(ego_vehicle=ego, front_vehicle=front) with the IDM
@@ -144,6 +152,8 @@ class Sim {
   double idm_acceleration(int32_t self, int32_t ego, int32_t front) const;
   double desired_gap(int32_t ego, int32_t front) const;
   bool mobil(int32_t i, int32_t lane) const;
+  void change_lane_policy(int32_t i);  // MOBIL's decision for car i (sets its target lane)
+  double idm_command(int32_t i) const;  // car i's IDM acceleration over its lane and target lane, clipped
   // Nearest car ahead (s >= own s) and behind (s < own s) among the cars in `lane`.
   std::pair<int32_t, int32_t> neighbours(int32_t i, int32_t lane) const;
   double idm_steering_tan(int32_t i, int32_t lane) const;  // tan of the controller's steering
@@ -166,7 +176,7 @@ class Sim {
   double spawn_offset(double speed, double spacing) const;
   void begin_episode();
   void idm_act(int32_t i);
-  void change_lane_policy(int32_t i);
+  void collide_highway_env();
   RoadGeometry geometry() const;  // the configuration as the kinematics stage sees it
   void collide();
   void sort_order();

@@ -12,11 +12,15 @@ double clampd(double x, double lo, double hi) { return std::min(std::max(x, lo),
 void move(Vehicle& c, double dt, const RoadGeometry& road) {
   double acc = c.acc, st = c.steer_tan;
   if (c.crashed) st = 0, acc = -c.speed;
-  if (!c.is_ego) {
-    if (c.speed > k::kMaxSpeed)
-      acc = std::min(acc, k::kMaxSpeed - c.speed);
-    else if (c.speed < k::kMinSpeed)
-      acc = std::max(acc, k::kMinSpeed - c.speed);
+  if (!c.is_ego || road.ego_clips_acceleration) {
+    const double hi = c.is_ego ? road.ego_speed_hi : k::kMaxSpeed, lo = c.is_ego ? road.ego_speed_lo : k::kMinSpeed;
+    if (c.speed > hi)
+      acc = std::min(acc, hi - c.speed);
+    else if (c.speed < lo)
+      acc = std::max(acc, lo - c.speed);
+    // highway-env clips the held action itself: the ego keeps the clipped acceleration (and the
+    // crash's zero steering) for the rest of the policy step.
+    if (c.is_ego) c.acc = acc, c.steer_tan = st;
   }
   // Kinematic bicycle, explicit Euler: beta = atan(tan(delta) / 2).
   const double tb = 0.5 * st;
@@ -35,10 +39,10 @@ void move(Vehicle& c, double dt, const RoadGeometry& road) {
   c.cos_h = std::cos(c.heading);
   c.sin_h = std::sin(c.heading);
   c.speed += acc * dt;
-  if (c.is_ego)
-    c.speed = clampd(c.speed, road.ego_speed_lo, road.ego_speed_hi);
-  else
+  if (!c.is_ego)
     c.timer += dt;
+  else if (!road.ego_clips_acceleration)
+    c.speed = clampd(c.speed, road.ego_speed_lo, road.ego_speed_hi);
 }
 
 void move_cars(Vehicle* v, size_t n, double dt, const RoadGeometry& road) {

@@ -17,6 +17,9 @@ struct RoadGeometry {
   double lane_width;
   int32_t lanes;
   double ego_speed_lo, ego_speed_hi;  // the ego does not reverse on a highway
+  // highway-env: the ego's speed range limits its acceleration (Vehicle.clip_actions) as the
+  // others' +-40 m/s do; ours clamps the ego's speed to the range after every move.
+  bool ego_clips_acceleration;
 };
 
 // argmin |y - lane centre|, ties to the lower index (highway-env takes the first minimum).

@@ -48,7 +48,8 @@ const char* const kDefaults = R"({
   "overtake_speed_range": [15, 20],
   "success_reward": 1.0,
   "terminate_on_success": true,
-  "collision_culling": "sweep"
+  "collision_culling": "sweep",
+  "compat": "none"
 })";
 
 const char* const kId = "env.highway";
@@ -129,6 +130,7 @@ highway::Config parse(const sdk::Config& c) {
   h.collision_culling = c.choice<Culling>(
       "collision_culling",
       {{"sweep", Culling::Sweep}, {"fcl_broadphase", Culling::FclBroadphase}, {"all_pairs", Culling::AllPairs}});
+  h.compat = c.choice<highway::Compat>("compat", {{"none", highway::Compat::None}, {"highway-env", highway::Compat::HighwayEnv}});
   try {
     h.validate();
   } catch (const highway::ConfigError& e) {

@@ -1,0 +1,394 @@
+// Alignment with highway-env: the golden traces of scripts/highway_traces.py (the real
+// highway-env, recorded in tests/highway/traces) replayed in our simulation with compat
+// "highway-env". One test per model, each restarting from highway-env's own states so that a
+// failure names the part; then whole episodes from the initial scene, driven by the recorded
+// actions. Every failure prints the first divergence: trace, step, car and quantity.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "highway_sim.hpp"
+
+using namespace highway;
+using json = nlohmann::json;
+
+namespace {
+
+// Positions, speeds and headings must agree to this (the issue's target, over the whole episode).
+constexpr double kTol = 1e-6;
+
+struct Trace {
+  std::string name;
+  json j;
+};
+
+const std::vector<Trace>& traces() {
+  static const std::vector<Trace> all = [] {
+    std::vector<Trace> out;
+    std::vector<std::filesystem::path> files;
+    for (const auto& e : std::filesystem::directory_iterator(HIGHWAY_TRACE_DIR))
+      if (e.path().extension() == ".json" && e.path().filename() != "manifest.json") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      std::ifstream in(f);
+      out.push_back({f.filename().string(), json::parse(in)});
+    }
+    return out;
+  }();
+  return all;
+}
+
+// Our configuration for a trace: its "ours" block (the env.highway keys that reproduce the
+// highway-env configuration it was recorded with).
+Config config_of(const json& t) {
+  const json& o = t.at("config").at("ours");
+  Config c;
+  for (const auto& [key, v] : o.items()) {
+    if (key == "compat") c.compat = v == "highway-env" ? Compat::HighwayEnv : Compat::None;
+    else if (key == "observation") c.observation = v == "kinematics" ? ObsKind::Kinematics : ObsKind::Relational;
+    else if (key == "lanes_count") c.lanes_count = v;
+    else if (key == "vehicles_count") c.vehicles_count = v;
+    else if (key == "simulation_frequency") c.simulation_frequency = v;
+    else if (key == "policy_frequency") c.policy_frequency = v;
+    else if (key == "duration") c.duration = v;
+    else if (key == "offroad_terminal") c.offroad_terminal = v;
+    else if (key == "other_vehicles_check_collisions") c.other_vehicles_check_collisions = v;
+    else if (key == "ego_speed_range") c.ego_speed_range[0] = v[0], c.ego_speed_range[1] = v[1];
+    else ADD_FAILURE() << "trace config key " << key << " is not mapped by the test";
+  }
+  return c;
+}
+
+// The trace's cars at reset (fixed parameters and initial state).
+std::vector<Vehicle> scene_of(const json& t) {
+  std::vector<Vehicle> cars;
+  for (const json& s : t.at("scene")) {
+    Vehicle v;
+    v.is_ego = s.at("ego").get<int>();
+    v.x = s.at("x"), v.y = s.at("y"), v.heading = s.at("heading"), v.speed = s.at("speed");
+    v.lane = s.at("lane"), v.target_lane = s.at("target_lane");
+    v.target_speed = s.at("target_speed"), v.delta = s.at("delta"), v.timer = s.at("timer");
+    v.enable_lane_change = s.at("enable_lane_change").get<int>();
+    v.check_collisions = s.at("check_collisions").get<int>();
+    cars.push_back(v);
+  }
+  return cars;
+}
+
+// A recorded state row: x, y, heading, speed, crashed, lane, target lane, timer.
+void apply_state(Vehicle& v, const json& r) {
+  v.x = r[0], v.y = r[1], v.heading = r[2], v.speed = r[3];
+  v.crashed = r[4].get<int>();
+  v.lane = r[5], v.target_lane = r[6];
+  if (!v.is_ego) v.timer = r[7];
+}
+
+// The state every car decided on in step k (the scene, or the state after step k - 1).
+std::vector<Vehicle> state_before(const json& t, size_t k) {
+  std::vector<Vehicle> cars = scene_of(t);
+  if (k > 0) {
+    const json& after = t.at("steps")[k - 1].at("after");
+    for (size_t i = 0; i < cars.size(); ++i) apply_state(cars[i], after[i]);
+  }
+  return cars;
+}
+
+// The first place two runs differ; `where` names it.
+struct Divergence {
+  bool found = false;
+  std::string where;
+  double ours = 0, theirs = 0;
+  void check(bool bad, const std::string& w, double o, double t) {
+    if (bad && !found) found = true, where = w, ours = o, theirs = t;
+  }
+  void near(double o, double t, double tol, const std::string& w) {
+    check(!(std::abs(o - t) <= tol), w, o, t);
+  }
+  std::string str() const {
+    std::ostringstream s;
+    s.precision(17);
+    s << where << ": ours " << ours << ", highway-env " << theirs << " (difference " << std::abs(ours - theirs) << ")";
+    return s.str();
+  }
+};
+
+std::string at(const Trace& t, size_t step, size_t car, const char* what) {
+  return t.name + " step " + std::to_string(step) + " car " + std::to_string(car) + " " + what;
+}
+
+// Compare every car's state with a recorded row set.
+void compare_cars(const Trace& t, size_t step, const std::vector<Vehicle>& ours, const json& rows, Divergence& d) {
+  for (size_t i = 0; i < ours.size() && !d.found; ++i) {
+    const Vehicle& v = ours[i];
+    const json& r = rows[i];
+    d.near(v.x, r[0], kTol, at(t, step, i, "x"));
+    d.near(v.y, r[1], kTol, at(t, step, i, "y"));
+    d.near(v.heading, r[2], kTol, at(t, step, i, "heading"));
+    d.near(v.speed, r[3], kTol, at(t, step, i, "speed"));
+    d.check(v.crashed != r[4].get<int>(), at(t, step, i, "crashed"), v.crashed, r[4].get<double>());
+    d.check(v.lane != r[5].get<int>(), at(t, step, i, "lane"), v.lane, r[5].get<double>());
+    if (!v.is_ego)  // highway-env's continuous ego has no target lane (the trace has its lane)
+      d.check(v.target_lane != r[6].get<int>(), at(t, step, i, "target lane"), v.target_lane, r[6].get<double>());
+    if (!v.is_ego) d.near(v.timer, r[7], kTol, at(t, step, i, "MOBIL timer"));
+  }
+}
+
+// A sim for the trace's configuration standing in the given state.
+struct Replay {
+  Sim sim;
+  explicit Replay(const Trace& t) : sim(config_of(t.j)) { sim.load_scene(scene_of(t.j)); }
+  void stand(const std::vector<Vehicle>& cars) {
+    sim.vehicles() = cars;
+    sim.refresh();
+  }
+};
+
+}  // namespace
+
+TEST(HighwayEnvAlignment, TracesArePresent) {
+  // A few dozen traces of both configurations, each of several steps.
+  ASSERT_GE(traces().size(), 24u) << "traces in " << HIGHWAY_TRACE_DIR;
+  for (const Trace& t : traces()) {
+    EXPECT_GE(t.j.at("steps").size(), 5u) << t.name;
+    EXPECT_EQ(t.j.at("scene").size(), static_cast<size_t>(config_of(t.j).vehicles_count) + 1) << t.name;
+  }
+}
+
+// IDM alone: from highway-env's state at the start of every step, with its target lanes (MOBIL's
+// output), every moving car's acceleration.
+TEST(HighwayEnvAlignment, IdmAcceleration) {
+  size_t compared = 0;
+  double worst = 0;
+  for (const Trace& t : traces()) {
+    Replay r(t);
+    Divergence d;
+    for (size_t k = 0; k < t.j.at("steps").size() && !d.found; ++k) {
+      std::vector<Vehicle> cars = state_before(t.j, k);
+      const json& dec = t.j.at("steps")[k].at("decision");
+      for (size_t i = 0; i < cars.size(); ++i) cars[i].target_lane = dec[i][2];
+      r.stand(cars);
+      for (size_t i = 1; i < cars.size(); ++i) {
+        if (cars[i].crashed) continue;  // a crashed car takes no decision
+        const double a = r.sim.idm_command(static_cast<int32_t>(i)), ref = dec[i][0];
+        worst = std::max(worst, std::abs(a - ref));
+        d.near(a, ref, 1e-9 * std::max(1.0, std::abs(ref)), at(t, k, i, "IDM acceleration"));
+        ++compared;
+      }
+    }
+    EXPECT_FALSE(d.found) << d.str();
+  }
+  std::printf("IDM: %zu accelerations compared, largest difference %.3g m/s^2\n", compared, worst);
+  EXPECT_GT(compared, 10000u);
+}
+
+// The steering controller alone: from the same states, every moving car's steering angle.
+TEST(HighwayEnvAlignment, SteeringController) {
+  size_t compared = 0;
+  double worst = 0;
+  for (const Trace& t : traces()) {
+    Replay r(t);
+    Divergence d;
+    for (size_t k = 0; k < t.j.at("steps").size() && !d.found; ++k) {
+      std::vector<Vehicle> cars = state_before(t.j, k);
+      const json& dec = t.j.at("steps")[k].at("decision");
+      for (size_t i = 0; i < cars.size(); ++i) cars[i].target_lane = dec[i][2];
+      r.stand(cars);
+      for (size_t i = 1; i < cars.size(); ++i) {
+        if (cars[i].crashed) continue;
+        const double s = std::atan(r.sim.idm_steering_tan(static_cast<int32_t>(i), cars[i].target_lane)), ref = dec[i][1];
+        worst = std::max(worst, std::abs(s - ref));
+        d.near(s, ref, 1e-12, at(t, k, i, "steering angle"));
+        ++compared;
+      }
+    }
+    EXPECT_FALSE(d.found) << d.str();
+  }
+  std::printf("steering: %zu angles compared, largest difference %.3g rad\n", compared, worst);
+  EXPECT_GT(compared, 10000u);
+}
+
+// MOBIL alone: from highway-env's state at the start of every step (its timers and target
+// lanes), the cars decide in list order as highway-env's road.act does; the target lanes after.
+TEST(HighwayEnvAlignment, MobilLaneChanges) {
+  size_t decided = 0, changes = 0, aborts = 0;
+  for (const Trace& t : traces()) {
+    Replay r(t);
+    Divergence d;
+    for (size_t k = 0; k < t.j.at("steps").size() && !d.found; ++k) {
+      const std::vector<Vehicle> cars = state_before(t.j, k);
+      const json& dec = t.j.at("steps")[k].at("decision");
+      r.stand(cars);
+      for (size_t i = 1; i < cars.size(); ++i) {
+        Vehicle& c = r.sim.vehicles()[i];
+        if (c.crashed || !c.enable_lane_change) continue;
+        const int32_t before = c.target_lane;
+        const bool timed = c.lane == c.target_lane && c.timer > 1.0;
+        r.sim.change_lane_policy(static_cast<int32_t>(i));
+        decided += timed;
+        if (c.target_lane != before) ++(before == c.lane ? changes : aborts);
+        d.check(c.target_lane != dec[i][2].get<int>(), at(t, k, i, "MOBIL target lane"), c.target_lane,
+                dec[i][2].get<double>());
+      }
+    }
+    EXPECT_FALSE(d.found) << d.str();
+  }
+  std::printf("MOBIL: %zu timed decisions, %zu lane changes started, %zu aborted, all as highway-env's\n", decided,
+              changes, aborts);
+  EXPECT_GT(decided, 1000u);
+  EXPECT_GE(changes, 10u);  // the decisions include lane changes, not only "stay"
+}
+
+// The ego's bicycle model alone: the ego by itself, driven by the recorded actions over the
+// whole trace, until highway-env's ego is first touched by a collision.
+TEST(HighwayEnvAlignment, EgoBicycle) {
+  size_t steps = 0, full = 0;
+  for (const Trace& t : traces()) {
+    Config c = config_of(t.j);
+    c.vehicles_count = 0;
+    Sim sim(c);
+    sim.load_scene({scene_of(t.j)[0]});
+    Divergence d;
+    const json& st = t.j.at("steps");
+    size_t k = 0;
+    for (; k < st.size() && !d.found; ++k) {
+      if (st[k].at("crashed").get<int>()) break;  // from here on a push or the crash brake acts
+      sim.step(st[k].at("action")[0], st[k].at("action")[1]);
+      const Vehicle& e = sim.ego();
+      const json& r = st[k].at("after")[0];
+      d.near(e.x, r[0], kTol, at(t, k, 0, "x"));
+      d.near(e.y, r[1], kTol, at(t, k, 0, "y"));
+      d.near(e.heading, r[2], kTol, at(t, k, 0, "heading"));
+      d.near(e.speed, r[3], kTol, at(t, k, 0, "speed"));
+      d.check(e.lane != r[5].get<int>(), at(t, k, 0, "lane"), e.lane, r[5].get<double>());
+    }
+    steps += k;
+    full += k == st.size();
+    EXPECT_FALSE(d.found) << d.str();
+  }
+  std::printf("ego bicycle: %zu policy steps matched, %zu traces uncrashed to the end\n", steps, full);
+  EXPECT_GE(full, 8u);
+}
+
+// Collisions alone: highway-env's rectangle tests (every hit and some near misses) on our
+// separating-axis test; and FCL's narrowphase, which the default mode uses for "intersecting
+// now", on the same pairs. Rectangles that touch to within 1e-9 m (their answer flips when both
+// grow or shrink by 1e-9 m) are ties: numpy's sin / cos (SIMD, not the C library's) differ from
+// ours in the last bit, and that decides a touch; they are counted, not compared.
+TEST(HighwayEnvAlignment, Collisions) {
+  size_t tests = 0, hits = 0, fcl_disagree = 0, ties = 0;
+  FclNarrowphase fcl;
+  for (const Trace& t : traces()) {
+    Divergence d;
+    for (const json& c : t.j.at("checks")) {
+      const json &a = c.at("state_a"), &b = c.at("state_b");
+      const double dt = c.at("dt");
+      const Rect ra{a[0], a[1], a[2], k::kLength, k::kWidth}, rb{b[0], b[1], b[2], k::kLength, k::kWidth};
+      const double va = a[3], vb = b[3], ha = a[2], hb = b[2];
+      const SatResult r = sat_test(ra, rb, va * std::cos(ha) * dt, va * std::sin(ha) * dt, vb * std::cos(hb) * dt,
+                                   vb * std::sin(hb) * dt, true);
+      const std::string where = t.name + " frame " + std::to_string(c.at("frame").get<int>()) + " cars " +
+                                std::to_string(c.at("a").get<int>()) + "-" + std::to_string(c.at("b").get<int>());
+      const auto sized = [&](const Rect& q, double grow) {
+        return Rect{q.x, q.y, q.heading, q.length + grow, q.width + grow};
+      };
+      const bool tie = sat_test(sized(ra, 1e-9), sized(rb, 1e-9), 0, 0, 0, 0, true).intersecting !=
+                       sat_test(sized(ra, -1e-9), sized(rb, -1e-9), 0, 0, 0, 0, true).intersecting;
+      ties += tie;
+      if (!tie) d.check(r.intersecting != c.at("intersecting").get<int>(), where + " intersecting", r.intersecting,
+              c.at("intersecting").get<double>());
+      d.check(r.will_intersect != c.at("will_intersect").get<int>(), where + " will intersect", r.will_intersect,
+              c.at("will_intersect").get<double>());
+      if (r.will_intersect) {
+        d.near(r.tx, c.at("translation")[0], 1e-12, where + " translation x");
+        d.near(r.ty, c.at("translation")[1], 1e-12, where + " translation y");
+      }
+      fcl_disagree += fcl.intersecting(ra, rb) != r.intersecting;
+      hits += r.will_intersect;
+      ++tests;
+    }
+    EXPECT_FALSE(d.found) << d.str();
+  }
+  std::printf("collisions: %zu rectangle tests, %zu hits, %zu touching ties; FCL disagrees with the separating-axis "
+              "test on %zu\n", tests, hits, ties, fcl_disagree);
+  EXPECT_GT(hits, 20u);
+  EXPECT_GT(tests - hits, 100u);
+}
+
+// The observations alone: from highway-env's state after every step, our Kinematics rows (the
+// trace has highway-env's float32 observation) and the relational rows (computed by the script
+// from highway-env's neighbour search), tail included.
+TEST(HighwayEnvAlignment, Observations) {
+  size_t compared = 0;
+  for (const Trace& t : traces()) {
+    for (ObsKind kind : {ObsKind::Kinematics, ObsKind::Relational}) {
+      Config c = config_of(t.j);
+      c.observation = kind;
+      Sim sim(c);
+      sim.load_scene(scene_of(t.j));
+      const std::vector<Vehicle> scene = scene_of(t.j);
+      Divergence d;
+      const json& st = t.j.at("steps");
+      for (size_t k = 0; k < st.size() && !d.found; ++k) {
+        std::vector<Vehicle> cars = scene;
+        for (size_t i = 0; i < cars.size(); ++i) apply_state(cars[i], st[k].at("after")[i]);
+        sim.vehicles() = cars;
+        sim.refresh();
+        double o[kObsDim];
+        sim.observe(o);
+        const json& ref = st[k].at(kind == ObsKind::Kinematics ? "obs_kinematics" : "obs_relational");
+        const size_t n = kind == ObsKind::Kinematics ? 25 : kObsDim;  // highway-env's has no tail
+        ASSERT_EQ(ref.size(), n) << t.name;
+        for (size_t f = 0; f < n; ++f) {
+          // float32 in highway-env's Kinematics observation: 2^-24 relative
+          const double tol = kind == ObsKind::Kinematics ? 1e-7 : 1e-9;
+          d.near(o[f], ref[f], tol, t.name + " step " + std::to_string(k) + " " + sim.feature_names()[f]);
+        }
+        ++compared;
+      }
+      EXPECT_FALSE(d.found) << d.str();
+    }
+  }
+  std::printf("observations: %zu compared (Kinematics and relational)\n", compared);
+}
+
+// Whole episodes: the initial scene, the recorded actions, every car, the observation, the
+// reward and the episode's end, step by step, in compat "highway-env".
+TEST(HighwayEnvAlignment, WholeEpisodes) {
+  size_t matched = 0, total = 0, exact_traces = 0;
+  for (const Trace& t : traces()) {
+    Replay r(t);
+    Divergence d;
+    const json& st = t.j.at("steps");
+    const uint32_t max_steps = r.sim.config().max_episode_steps();
+    size_t k = 0;
+    for (; k < st.size(); ++k) {
+      const StepOut out = r.sim.step(st[k].at("action")[0], st[k].at("action")[1]);
+      compare_cars(t, k, r.sim.vehicles(), st[k].at("after"), d);
+      double o[kObsDim];
+      r.sim.observe(o);
+      for (size_t f = 0; f < 25 && !d.found; ++f)
+        d.near(o[f], st[k].at("obs_kinematics")[f], 1e-7, t.name + " step " + std::to_string(k) + " observation " +
+                                                              r.sim.feature_names()[f]);
+      d.near(out.reward, st[k].at("reward"), 1e-9, t.name + " step " + std::to_string(k) + " reward");
+      d.check(out.terminated != st[k].at("terminated").get<int>(), t.name + " step " + std::to_string(k) + " terminated",
+              out.terminated, st[k].at("terminated").get<double>());
+      const bool truncated = r.sim.steps() >= max_steps;
+      d.check(truncated != st[k].at("truncated").get<int>(), t.name + " step " + std::to_string(k) + " truncated",
+              truncated, st[k].at("truncated").get<double>());
+      if (d.found) break;
+    }
+    matched += k;
+    total += st.size();
+    exact_traces += !d.found;
+    EXPECT_FALSE(d.found) << "matched " << k << " of " << st.size() << " steps; first divergence " << d.str();
+  }
+  std::printf("whole episodes: %zu of %zu policy steps matched to %g, %zu of %zu traces to the end\n", matched, total,
+              kTol, exact_traces, traces().size());
+}
