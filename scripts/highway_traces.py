@@ -54,14 +54,14 @@ VARIANTS = {
                         "offroad_terminal": False},
         "ours": {"compat": "highway-env", "observation": "kinematics", "lanes_count": 4, "vehicles_count": 50,
                  "simulation_frequency": 15, "policy_frequency": 1, "duration": 40, "offroad_terminal": False,
-                 "other_vehicles_check_collisions": True, "ego_speed_range": [-40, 40]},
+                 "other_vehicles_check_collisions": True, "ego_speed_range": [-40, 40], "ego_spacing": 2},
     },
     "fast": {
         "env": "highway-fast-v0",
         "highway_env": {"action": {"type": "ContinuousAction"}, "policy_frequency": 1, "offroad_terminal": False},
         "ours": {"compat": "highway-env", "observation": "kinematics", "lanes_count": 3, "vehicles_count": 20,
                  "simulation_frequency": 5, "policy_frequency": 1, "duration": 30, "offroad_terminal": False,
-                 "other_vehicles_check_collisions": False, "ego_speed_range": [-40, 40]},
+                 "other_vehicles_check_collisions": False, "ego_speed_range": [-40, 40], "ego_spacing": 1.5},
     },
 }
 

@@ -4,7 +4,9 @@ target_link_libraries(test_highway PRIVATE hilorl_highway_sim hilorl::abi GTest:
   ${CMAKE_DL_LIBS})
 target_compile_definitions(test_highway PRIVATE HIGHWAY_PLUGIN_PATH="$<TARGET_FILE:hilorl_highway>"
   # golden traces of highway-env (scripts/highway_traces.py)
-  HIGHWAY_TRACE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/traces")
+  HIGHWAY_TRACE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/traces"
+  # highway-env's episode statistics (scripts/highway_distribution.py)
+  HIGHWAY_DISTRIBUTION_DIR="${CMAKE_CURRENT_SOURCE_DIR}/distribution")
 add_dependencies(test_highway hilorl_highway)
 include(GoogleTest)
 gtest_discover_tests(test_highway DISCOVERY_TIMEOUT 60)

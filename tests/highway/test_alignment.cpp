@@ -5,11 +5,13 @@
 // actions. Every failure prints the first divergence: trace, step, car and quantity.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -61,6 +63,7 @@ Config config_of(const json& t) {
     else if (key == "offroad_terminal") c.offroad_terminal = v;
     else if (key == "other_vehicles_check_collisions") c.other_vehicles_check_collisions = v;
     else if (key == "ego_speed_range") c.ego_speed_range[0] = v[0], c.ego_speed_range[1] = v[1];
+    else if (key == "ego_spacing") c.ego_spacing = v;
     else ADD_FAILURE() << "trace config key " << key << " is not mapped by the test";
   }
   return c;
@@ -359,36 +362,173 @@ TEST(HighwayEnvAlignment, Observations) {
 }
 
 // Whole episodes: the initial scene, the recorded actions, every car, the observation, the
-// reward and the episode's end, step by step, in compat "highway-env".
-TEST(HighwayEnvAlignment, WholeEpisodes) {
-  size_t matched = 0, total = 0, exact_traces = 0;
+// reward and the episode's end, step by step. Returns the policy steps matched per trace and
+// each trace's first divergence ("" when it matched to the end).
+namespace {
+
+struct EpisodeReplay {
+  size_t matched = 0, total = 0, exact = 0;
+  std::vector<std::string> divergences;
+};
+
+EpisodeReplay replay_episodes(Compat compat) {
+  EpisodeReplay out;
   for (const Trace& t : traces()) {
-    Replay r(t);
+    Config c = config_of(t.j);
+    c.compat = compat;
+    if (compat == Compat::None) c.ego_speed_range[0] = 0;  // our default (the trace's [-40, 40] needs compat)
+    Sim sim(c);
+    sim.load_scene(scene_of(t.j));
     Divergence d;
     const json& st = t.j.at("steps");
-    const uint32_t max_steps = r.sim.config().max_episode_steps();
     size_t k = 0;
     for (; k < st.size(); ++k) {
-      const StepOut out = r.sim.step(st[k].at("action")[0], st[k].at("action")[1]);
-      compare_cars(t, k, r.sim.vehicles(), st[k].at("after"), d);
+      const StepOut res = sim.step(st[k].at("action")[0], st[k].at("action")[1]);
+      const std::string step = t.name + " step " + std::to_string(k);
+      compare_cars(t, k, sim.vehicles(), st[k].at("after"), d);
       double o[kObsDim];
-      r.sim.observe(o);
+      sim.observe(o);
       for (size_t f = 0; f < 25 && !d.found; ++f)
-        d.near(o[f], st[k].at("obs_kinematics")[f], 1e-7, t.name + " step " + std::to_string(k) + " observation " +
-                                                              r.sim.feature_names()[f]);
-      d.near(out.reward, st[k].at("reward"), 1e-9, t.name + " step " + std::to_string(k) + " reward");
-      d.check(out.terminated != st[k].at("terminated").get<int>(), t.name + " step " + std::to_string(k) + " terminated",
-              out.terminated, st[k].at("terminated").get<double>());
-      const bool truncated = r.sim.steps() >= max_steps;
-      d.check(truncated != st[k].at("truncated").get<int>(), t.name + " step " + std::to_string(k) + " truncated",
-              truncated, st[k].at("truncated").get<double>());
+        d.near(o[f], st[k].at("obs_kinematics")[f], 1e-7, step + " observation " + sim.feature_names()[f]);
+      d.near(res.reward, st[k].at("reward"), 1e-9, step + " reward");
+      d.check(res.terminated != st[k].at("terminated").get<int>(), step + " terminated", res.terminated,
+              st[k].at("terminated").get<double>());
+      const bool truncated = sim.steps() >= c.max_episode_steps();
+      d.check(truncated != st[k].at("truncated").get<int>(), step + " truncated", truncated,
+              st[k].at("truncated").get<double>());
       if (d.found) break;
     }
-    matched += k;
-    total += st.size();
-    exact_traces += !d.found;
-    EXPECT_FALSE(d.found) << "matched " << k << " of " << st.size() << " steps; first divergence " << d.str();
+    out.matched += k;
+    out.total += st.size();
+    out.exact += !d.found;
+    out.divergences.push_back(d.found ? "matched " + std::to_string(k) + " of " + std::to_string(st.size()) +
+                                            " steps; first divergence " + d.str()
+                                      : "");
   }
-  std::printf("whole episodes: %zu of %zu policy steps matched to %g, %zu of %zu traces to the end\n", matched, total,
-              kTol, exact_traces, traces().size());
+  return out;
+}
+
+}  // namespace
+
+TEST(HighwayEnvAlignment, WholeEpisodes) {
+  const EpisodeReplay r = replay_episodes(Compat::HighwayEnv);
+  for (const std::string& d : r.divergences) EXPECT_EQ(d, "");
+  std::printf("whole episodes (compat highway-env): %zu of %zu policy steps matched to %g, %zu of %zu traces to the "
+              "end\n", r.matched, r.total, kTol, r.exact, traces().size());
+}
+
+// Our default behaviour differs where README.md says it does: the same replays without compat
+// part from highway-env, in the traces where a documented difference acts.
+TEST(HighwayEnvAlignment, DefaultModeDiffersWhereDocumented) {
+  const EpisodeReplay r = replay_episodes(Compat::None);
+  for (const std::string& d : r.divergences)
+    if (!d.empty()) std::printf("  default mode: %s\n", d.c_str());
+  std::printf("whole episodes (default): %zu of %zu policy steps matched, %zu of %zu traces to the end\n", r.matched,
+              r.total, r.exact, traces().size());
+  EXPECT_LT(r.exact, traces().size());
+  EXPECT_LT(r.matched, r.total);
+}
+
+// ---------------------------------------------------------------- distributions
+// Where traces cannot match (spawning: numpy's generator against ours), the statistics of many
+// seeded episodes: scripts/highway_distribution.py's summary of highway-env (in
+// tests/highway/distribution) against the same statistics of our simulation (compat
+// "highway-env"), per configuration, policy (zero / uniform random) and quantity.
+
+namespace {
+
+constexpr const char* kQuantities[] = {"crashed", "length", "traffic_speed", "lane_change_rate", "ego_forward_speed"};
+constexpr size_t kQuantityCount = std::size(kQuantities);
+
+// One episode's values of kQuantities, as the script measures them.
+std::array<double, kQuantityCount> our_episode(Sim& sim, bool random, uint64_t seed) {
+  sim.reset(seed);
+  std::mt19937_64 rng(1000000 + seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const auto& v = sim.vehicles();
+  const size_t n = v.size();
+  std::vector<int32_t> lanes(n);
+  for (size_t i = 0; i < n; ++i) lanes[i] = v[i].lane;
+  double changes = 0, speed = 0, forward = 0;
+  bool crashed = false;
+  uint32_t steps = 0;
+  for (;;) {
+    double a0 = 0, a1 = 0;
+    if (random) a0 = u(rng), a1 = u(rng);
+    const StepOut out = sim.step(a0, a1);
+    ++steps;
+    double s = 0;
+    for (size_t i = 1; i < n; ++i) {
+      changes += v[i].lane != lanes[i];
+      lanes[i] = v[i].lane;
+      s += v[i].speed;
+    }
+    speed += s / static_cast<double>(n - 1);
+    forward += v[0].speed * std::cos(v[0].heading);
+    crashed = crashed || v[0].crashed;
+    if (out.terminated || steps >= sim.config().max_episode_steps()) break;
+  }
+  const double seconds = steps / sim.config().policy_frequency;
+  return {crashed ? 1.0 : 0.0, static_cast<double>(steps), speed / steps, changes / ((n - 1) * seconds),
+          forward / steps};
+}
+
+}  // namespace
+
+TEST(HighwayEnvDistribution, ZeroAndRandomPoliciesMatchHighwayEnv) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(HIGHWAY_DISTRIBUTION_DIR))
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_FALSE(files.empty()) << "no summaries in " << HIGHWAY_DISTRIBUTION_DIR;
+  // Every comparison is a two-sample z test; over the whole family the chance that equal
+  // distributions fail any is held at 5 % (Bonferroni), so each is tested at 5 % / count.
+  size_t count = 0;
+  std::vector<json> summaries;
+  for (const auto& f : files) {
+    std::ifstream in(f);
+    summaries.push_back(json::parse(in));
+    count += summaries.back().at("policies").size() * kQuantityCount;
+  }
+  // Two-sided quantile of the normal distribution at 0.05 / count, by bisection on erfc.
+  const double alpha = 0.05 / static_cast<double>(count);
+  double lo = 0, hi = 10;
+  for (int it = 0; it < 100; ++it) {
+    const double mid = (lo + hi) / 2;
+    (std::erfc(mid / std::sqrt(2.0)) > alpha ? lo : hi) = mid;
+  }
+  const double z_crit = lo;
+  size_t beyond_95 = 0;
+  for (size_t fi = 0; fi < files.size(); ++fi) {
+    const json& sum = summaries[fi];
+    Sim sim(config_of(sum));
+    const size_t episodes = sum.at("episodes");
+    for (const auto& [policy, stats] : sum.at("policies").items()) {
+      ASSERT_TRUE(policy == "zero" || policy == "random") << files[fi] << ": policy " << policy;
+      std::array<std::vector<double>, kQuantityCount> ours;
+      for (size_t e = 0; e < 500; ++e) {
+        const auto q = our_episode(sim, policy == "random", e);
+        for (size_t k = 0; k < kQuantityCount; ++k) ours[k].push_back(q[k]);
+      }
+      for (size_t k = 0; k < kQuantityCount; ++k) {
+        const std::vector<double>& x = ours[k];
+        double m = 0, ss = 0;
+        for (double y : x) m += y;
+        m /= x.size();
+        for (double y : x) ss += (y - m) * (y - m);
+        const double se = std::sqrt(ss / (x.size() - 1) / x.size());
+        const json& theirs = stats.at(kQuantities[k]);
+        const double tm = theirs.at("mean"), tse = theirs.at("se");
+        const double pooled = std::sqrt(se * se + tse * tse);
+        const double z = pooled > 0 ? std::abs(m - tm) / pooled : (m == tm ? 0.0 : INFINITY);
+        beyond_95 += z > 1.96;
+        std::printf("%-10s %-6s %-17s ours %9.4f +- %.4f (500)  highway-env %9.4f +- %.4f (%zu)  z %.2f\n",
+                    files[fi].filename().c_str(), policy.c_str(), kQuantities[k], m, 1.96 * se, tm, 1.96 * tse,
+                    episodes, z);
+        EXPECT_LE(z, z_crit) << files[fi].filename() << " " << policy << " " << kQuantities[k] << ": ours " << m
+                             << " +- " << se << ", highway-env " << tm << " +- " << tse;
+      }
+    }
+  }
+  std::printf("%zu comparisons, each at z <= %.2f; %zu beyond 1.96\n", count, z_crit, beyond_95);
 }

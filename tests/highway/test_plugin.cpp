@@ -135,6 +135,9 @@ TEST(Plugin, BadConfigsNameTheKey) {
                {R"({"merge_safe_braking": 0})", "merge_safe_braking"},
                {R"({"accelerate_headway": 0})", "accelerate_headway"},
                {R"({"accelerate_holds_lane": "yes"})", "accelerate_holds_lane"},
+               {R"({"compat": "highway-env-1.12"})", "env.highway.compat: \"highway-env-1.12\" is not one of \"none\", \"highway-env\""},
+               {R"({"compat": true})", "env.highway.compat"},
+               {R"({"compat": "highway-env", "steering_mode": "lateral_speed"})", "env.highway.steering_mode: must be \"angle\" with compat"},
                {"{not json", "JSON"}};
   for (const auto& c : cases) {
     Env env(c.config);
@@ -143,6 +146,9 @@ TEST(Plugin, BadConfigsNameTheKey) {
   }
   Env ok(R"({"scenario": "overtake", "observation": "kinematics", "initial_lane_id": 1, "collision_culling": "fcl_broadphase"})");
   EXPECT_EQ(ok.status, HLR_OK) << ok.error;
+  Env v0(R"({"compat": "highway-env", "observation": "kinematics", "policy_frequency": 1, "duration": 40,
+             "offroad_terminal": false, "ego_speed_range": [-40, 40]})");
+  EXPECT_EQ(v0.status, HLR_OK) << v0.error;
 }
 
 TEST(Plugin, StepsClipsRejectsNaNAndTruncates) {
