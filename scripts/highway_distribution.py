@@ -62,6 +62,7 @@ def main():
     ap.add_argument("--highway-env-commit")
     ap.add_argument("--variant", choices=sorted(VARIANTS), required=True)
     ap.add_argument("--episodes", type=int, default=500)
+    ap.add_argument("--policies", default="zero,random", help="comma-separated: zero, random")
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     sys.path[:0] = [args.highway_env, args.gymnasium]
@@ -74,7 +75,11 @@ def main():
               "highway_env_commit": args.highway_env_commit or git_commit(args.highway_env),
               "config": {"highway_env": dict(spec["highway_env"], env=spec["env"]), "ours": spec["ours"]},
               "episodes": args.episodes, "policies": {}}
-    for policy in ("zero", "random"):
+    policies = args.policies.split(",")
+    for policy in policies:
+        if policy not in ("zero", "random"):
+            sys.exit(f"--policies: unknown policy {policy!r} (zero, random)")
+    for policy in policies:
         rows = [episode(env, policy, seed) for seed in range(args.episodes)]
         result["policies"][policy] = {key: summary([r[key] for r in rows]) for key in rows[0]}
         print(policy, json.dumps(result["policies"][policy]), flush=True)

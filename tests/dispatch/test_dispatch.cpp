@@ -189,20 +189,23 @@ TEST_P(Dispatch, HighwayKinematics) {
     c.is_ego = i == 0, c.crashed = i % 7 == 3;
     c.has_impact = i % 5 == 1, c.impact_x = rng.uniform(-1, 1), c.impact_y = rng.uniform(-1, 1);
   }
-  const highway::RoadGeometry road{4.0, 4, 0.0, 40.0};
-  auto v0 = v, v1 = v;
-  for (int frame = 0; frame < 15; ++frame) {
-    base.move_cars(v0.data(), v0.size(), 1.0 / 15, road);
-    other.move_cars(v1.data(), v1.size(), 1.0 / 15, road);
-  }
-  for (size_t i = 0; i < v.size(); ++i) {
-    const auto &a = v1[i], &b = v0[i];
-    for (auto [x, y] : {std::pair{a.x, b.x}, {a.y, b.y}, {a.heading, b.heading}, {a.speed, b.speed}, {a.timer, b.timer},
-                        {a.cos_h, b.cos_h}, {a.sin_h, b.sin_h}})
-      EXPECT_NEAR(x, y, 1e-12 * (1 + std::fabs(y))) << "car " << i;
-    EXPECT_EQ(a.lane, b.lane) << "car " << i;
-    EXPECT_EQ(a.lane_mask, b.lane_mask) << "car " << i;
-    EXPECT_EQ(a.crashed, b.crashed) << "car " << i;
+  // Our ego (speed clamped to [0, 40]) and highway-env's (compat: [-40, 40] clips the acceleration).
+  for (const highway::RoadGeometry road : {highway::RoadGeometry{4.0, 4, 0.0, 40.0, false},
+                                           highway::RoadGeometry{4.0, 4, -40.0, 40.0, true}}) {
+    auto v0 = v, v1 = v;
+    for (int frame = 0; frame < 15; ++frame) {
+      base.move_cars(v0.data(), v0.size(), 1.0 / 15, road);
+      other.move_cars(v1.data(), v1.size(), 1.0 / 15, road);
+    }
+    for (size_t i = 0; i < v.size(); ++i) {
+      const auto &a = v1[i], &b = v0[i];
+      for (auto [x, y] : {std::pair{a.x, b.x}, {a.y, b.y}, {a.heading, b.heading}, {a.speed, b.speed},
+                          {a.timer, b.timer}, {a.cos_h, b.cos_h}, {a.sin_h, b.sin_h}, {a.acc, b.acc}})
+        EXPECT_NEAR(x, y, 1e-12 * (1 + std::fabs(y))) << "car " << i;
+      EXPECT_EQ(a.lane, b.lane) << "car " << i;
+      EXPECT_EQ(a.lane_mask, b.lane_mask) << "car " << i;
+      EXPECT_EQ(a.crashed, b.crashed) << "car " << i;
+    }
   }
 }
 

@@ -285,7 +285,7 @@ TEST(HighwayEnvAlignment, EgoBicycle) {
 // grow or shrink by 1e-9 m) are ties: numpy's sin / cos (SIMD, not the C library's) differ from
 // ours in the last bit, and that decides a touch; they are counted, not compared.
 TEST(HighwayEnvAlignment, Collisions) {
-  size_t tests = 0, hits = 0, fcl_disagree = 0, ties = 0;
+  size_t tests = 0, hits = 0, fcl_disagree = 0, fcl_disagree_clear = 0, ties = 0;
   FclNarrowphase fcl;
   for (const Trace& t : traces()) {
     Divergence d;
@@ -312,16 +312,19 @@ TEST(HighwayEnvAlignment, Collisions) {
         d.near(r.tx, c.at("translation")[0], 1e-12, where + " translation x");
         d.near(r.ty, c.at("translation")[1], 1e-12, where + " translation y");
       }
-      fcl_disagree += fcl.intersecting(ra, rb) != r.intersecting;
+      const bool fcl_differs = fcl.intersecting(ra, rb) != r.intersecting;
+      fcl_disagree += fcl_differs;
+      fcl_disagree_clear += fcl_differs && !tie;
       hits += r.will_intersect;
       ++tests;
     }
     EXPECT_FALSE(d.found) << d.str();
   }
   std::printf("collisions: %zu rectangle tests, %zu hits, %zu touching ties; FCL disagrees with the separating-axis "
-              "test on %zu\n", tests, hits, ties, fcl_disagree);
+              "test on %zu (%zu of them not ties)\n", tests, hits, ties, fcl_disagree, fcl_disagree_clear);
   EXPECT_GT(hits, 20u);
   EXPECT_GT(tests - hits, 100u);
+  EXPECT_EQ(fcl_disagree_clear, 0u);  // the default mode's narrowphase agrees wherever the answer is not a tie
 }
 
 // The observations alone: from highway-env's state after every step, our Kinematics rows (the

@@ -19,6 +19,15 @@ highway::Config highway_v0(highway::Culling cull) {
   return c;
 }
 
+// highway-v0 as highway-env runs it (compat "highway-env", its ego may reverse).
+highway::Config highway_v0_compat(highway::Culling cull) {
+  highway::Config c = highway_v0(cull);
+  c.compat = highway::Compat::HighwayEnv;
+  c.observation = highway::ObsKind::Kinematics;
+  c.ego_speed_range[0] = -40;
+  return c;
+}
+
 highway::Config plugin_default(highway::Culling cull) {
   highway::Config c;
   c.collision_culling = cull;
@@ -65,6 +74,8 @@ void BM_HighwayV0_Sweep(benchmark::State& s) { run(s, highway_v0(highway::Cullin
 void BM_HighwayV0_FclBroadphase(benchmark::State& s) { run(s, highway_v0(highway::Culling::FclBroadphase), false); }
 void BM_HighwayV0_AllPairs(benchmark::State& s) { run(s, highway_v0(highway::Culling::AllPairs), false); }
 void BM_HighwayV0_Profiled(benchmark::State& s) { run(s, highway_v0(highway::Culling::Sweep), true); }
+void BM_HighwayV0Compat_Sweep(benchmark::State& s) { run(s, highway_v0_compat(highway::Culling::Sweep), false); }
+void BM_HighwayV0Compat_Profiled(benchmark::State& s) { run(s, highway_v0_compat(highway::Culling::Sweep), true); }
 void BM_Default_Sweep(benchmark::State& s) { run(s, plugin_default(highway::Culling::Sweep), false); }
 void BM_Default_FclBroadphase(benchmark::State& s) { run(s, plugin_default(highway::Culling::FclBroadphase), false); }
 
@@ -101,6 +112,8 @@ BENCHMARK(BM_HighwayV0_Sweep)->MinTime(2.0);
 BENCHMARK(BM_HighwayV0_FclBroadphase)->MinTime(2.0);
 BENCHMARK(BM_HighwayV0_AllPairs)->MinTime(2.0);
 BENCHMARK(BM_HighwayV0_Profiled)->MinTime(2.0);
+BENCHMARK(BM_HighwayV0Compat_Sweep)->MinTime(2.0);
+BENCHMARK(BM_HighwayV0Compat_Profiled)->MinTime(2.0);
 BENCHMARK(BM_Default_Sweep)->MinTime(2.0);
 BENCHMARK(BM_Default_FclBroadphase)->MinTime(2.0);
 BENCHMARK(BM_Cull_Sweep);

@@ -54,7 +54,8 @@ uint64_t fingerprint(const Config& c) {
   u(static_cast<uint32_t>(c.steering_mode)), f(c.lateral_speed_max);
   f(c.lane_width), f(c.road_length), f(c.speed_limit), f(c.perception_distance), f(c.merge_safe_braking);
   f(c.accelerate_headway), u(c.accelerate_holds_lane), f(c.accelerate_crash_reward);
-  u(static_cast<uint32_t>(c.compat));
+  // Mixed in only when on, so that blobs saved before the key existed still restore.
+  if (c.compat != Compat::None) u(static_cast<uint32_t>(c.compat));
   f(c.overtake_distance_range[0]), f(c.overtake_distance_range[1]), f(c.overtake_speed_range[0]);
   f(c.overtake_speed_range[1]), f(c.success_reward), u(c.terminate_on_success);
   return h;  // the culling variant is left out on purpose: it does not change results
