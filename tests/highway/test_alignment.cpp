@@ -522,7 +522,11 @@ TEST(HighwayEnvDistribution, ZeroAndRandomPoliciesMatchHighwayEnv) {
         const double se = std::sqrt(ss / (x.size() - 1) / x.size());
         const json& theirs = stats.at(kQuantities[k]);
         const double tm = theirs.at("mean"), tse = theirs.at("se");
-        const double pooled = std::sqrt(se * se + tse * tse);
+        // The crash rate is a proportion: the pooled two-proportion test, which stays defined
+        // when one side saw no crash at all (0 of 30 has no spread of its own).
+        const double n1 = static_cast<double>(x.size()), n2 = static_cast<double>(episodes);
+        const double p = (m * n1 + tm * n2) / (n1 + n2);
+        const double pooled = k == 0 ? std::sqrt(p * (1 - p) * (1 / n1 + 1 / n2)) : std::sqrt(se * se + tse * tse);
         const double z = pooled > 0 ? std::abs(m - tm) / pooled : (m == tm ? 0.0 : INFINITY);
         beyond_95 += z > 1.96;
         std::printf("%-10s %-6s %-17s ours %9.4f +- %.4f (500)  highway-env %9.4f +- %.4f (%zu)  z %.2f\n",
