@@ -164,6 +164,22 @@ TEST(HighwayEnvAlignment, TracesArePresent) {
   }
 }
 
+TEST(HighwayEnvAlignment, LoadSceneRejectsScenesWithoutOneEgo) {
+  Config c;
+  c.vehicles_count = 2;
+  Sim sim(c);
+  Vehicle ego, car;
+  ego.is_ego = 1;
+  EXPECT_THROW(sim.load_scene({}), std::invalid_argument);
+  EXPECT_THROW(sim.load_scene({car, ego}), std::invalid_argument);
+  EXPECT_THROW(sim.load_scene({ego, car, ego}), std::invalid_argument);
+  car.x = 30, car.y = 4;
+  sim.load_scene({ego, car});
+  EXPECT_EQ(sim.vehicles().size(), 2u);
+  EXPECT_EQ(sim.vehicles()[1].lane, 1);  // lanes recomputed from y
+  EXPECT_EQ(sim.steps(), 0u);
+}
+
 // IDM alone: from highway-env's state at the start of every step, with its target lanes (MOBIL's
 // output), every moving car's acceleration.
 TEST(HighwayEnvAlignment, IdmAcceleration) {
