@@ -7,7 +7,7 @@
 #include "hilorl/core/error.hpp"
 #include "hilorl/core/plugin_calls.hpp"
 #include "hilorl/core/run_config.hpp"
-#include "hilorl/cpp/plugin.hpp"
+#include "hilorl/cpp/error.hpp"
 
 namespace hilorl::cli {
 

@@ -10,7 +10,7 @@
 #include <iterator>
 
 #include "hilorl/core/error.hpp"
-#include "hilorl/cpp/plugin.hpp"  // sdk::fnv1a
+#include "hilorl/cpp/serial.hpp"
 
 namespace hilorl {
 

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "hilorl/cpp/plugin.hpp"
+#include "hilorl/cpp/config.hpp"
 
 namespace hilorl {
 

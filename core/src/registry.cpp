@@ -14,7 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hilorl/core/error.hpp"
-#include "hilorl/cpp/plugin.hpp"  // sdk::excerpt
+#include "hilorl/cpp/error.hpp"
 
 namespace fs = std::filesystem;
 

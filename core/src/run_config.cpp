@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "hilorl/core/error.hpp"
-#include "hilorl/cpp/plugin.hpp"
+#include "hilorl/cpp/config.hpp"
 
 namespace hilorl {
 

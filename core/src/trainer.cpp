@@ -10,7 +10,7 @@
 #include "hilorl/core/ppo.hpp"
 #include "hilorl/core/run_config.hpp"
 #include "hilorl/core/volley.hpp"
-#include "hilorl/cpp/plugin.hpp"
+#include "hilorl/cpp/serial.hpp"
 
 namespace fs = std::filesystem;
 

@@ -9,7 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "hilorl/cpp/plugin.hpp"
+#include "hilorl/cpp/config.hpp"
+#include "hilorl/cpp/interfaces.hpp"
+#include "hilorl/cpp/serial.hpp"
 #include "hilorl/nn/nn.hpp"
 
 namespace hilorl::ddpg {

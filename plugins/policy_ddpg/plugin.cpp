@@ -1,5 +1,6 @@
 // hilorl_policy_ddpg.so: the policy.ddpg component (DDPG / TD3 option policy).
 #include "ddpg.hpp"
+#include "hilorl/cpp/adapters.hpp"
 
 namespace {
 

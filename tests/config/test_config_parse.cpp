@@ -11,7 +11,7 @@
 #include "hilorl/core/components.hpp"
 #include "hilorl/core/error.hpp"
 #include "hilorl/core/run_config.hpp"
-#include "hilorl/cpp/plugin.hpp"
+#include "hilorl/cpp/config.hpp"
 
 using namespace hilorl;
 namespace fs = std::filesystem;

@@ -13,7 +13,7 @@
 
 #include "hilorl/core/error.hpp"
 #include "hilorl/core/run_config.hpp"
-#include "hilorl/cpp/plugin.hpp"
+#include "hilorl/cpp/config.hpp"
 
 namespace {
 

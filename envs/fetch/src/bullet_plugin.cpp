@@ -1,4 +1,5 @@
 // hilorl_fetch_bullet.so: the Fetch pick-and-place task on Bullet.
+#include "hilorl/cpp/adapters.hpp"
 #include "hilorl_fetch/fetch_env.hpp"
 
 namespace {

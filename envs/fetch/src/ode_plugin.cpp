@@ -1,4 +1,5 @@
 // hilorl_fetch_ode.so: the Fetch pick-and-place task on ODE.
+#include "hilorl/cpp/adapters.hpp"
 #include "hilorl_fetch/fetch_env.hpp"
 
 namespace {

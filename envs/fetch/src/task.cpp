@@ -8,7 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "hilorl/cpp/plugin.hpp"
+#include "hilorl/cpp/serial.hpp"
 
 namespace hilorl::fetch {
 

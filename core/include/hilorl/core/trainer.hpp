@@ -18,6 +18,7 @@
 #include "hilorl/core/hierarchy.hpp"
 #include "hilorl/core/rng.hpp"
 #include "hilorl/core/volley.hpp"
+#include "hilorl/cpp/serial.hpp"
 
 namespace hilorl {
 

@@ -3,7 +3,8 @@
 
 #include <memory>
 
-#include "hilorl/cpp/plugin.hpp"
+#include "hilorl/cpp/config.hpp"
+#include "hilorl/cpp/interfaces.hpp"
 #include "hilorl_fetch/task.hpp"
 
 namespace hilorl::fetch {

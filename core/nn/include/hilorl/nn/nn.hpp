@@ -31,7 +31,7 @@
 #include <Eigen/Core>
 #include <Eigen/StdVector>
 
-#include "hilorl/cpp/plugin.hpp"  // sdk::Writer / sdk::Reader / sdk::Error
+#include "hilorl/cpp/serial.hpp"
 
 namespace hilorl::nn {
 
