@@ -16,11 +16,9 @@ const char* kConfig = R"({"actor_hidden": [64, 64], "critic_hidden": [64, 64], "
 class PendulumLearns : public ::testing::TestWithParam<uint64_t> {};
 
 TEST_P(PendulumLearns, ReachesMinus250Within20kSteps) {
-  harness::Library ddpg(HILORL_DDPG_SO), classic(HILORL_CLASSIC_SO);
-  harness::Env env(classic, "env.pendulum");
-  harness::Policy pol(ddpg, kConfig);
+  harness::Env env("env.pendulum");
   const uint64_t seed = GetParam();
-  ASSERT_EQ(pol.bind(env, seed), HLR_OK) << pol.error();
+  harness::Policy pol(env, kConfig, seed);
   harness::Eval before = harness::evaluate(env, pol, 10, 1000000);
   harness::train(env, pol, 20000, seed * 1000);
   harness::Eval after = harness::evaluate(env, pol, 10, 1000000);

@@ -1,7 +1,7 @@
-# Fetch tests: both engine plugins and the expert pack, driven through the C ABI (dlopen).
+# Fetch tests: both engine plugins and the expert pack, driven through the C ABI (loaded by the core).
 foreach(_t fetch_env_test fetch_expert_test)
   add_executable(${_t} ${_t}.cpp)
-  target_link_libraries(${_t} PRIVATE hilorl::abi GTest::gtest_main ${CMAKE_DL_LIBS})
+  target_link_libraries(${_t} PRIVATE hilorl::core GTest::gtest_main)
   target_compile_definitions(${_t} PRIVATE
     HLR_FETCH_BULLET_PLUGIN="$<TARGET_FILE:hilorl_fetch_bullet>"
     HLR_FETCH_ODE_PLUGIN="$<TARGET_FILE:hilorl_fetch_ode>"

@@ -1,4 +1,4 @@
-// The Fetch environment on both engines, through the C ABI of the built plugins.
+// The Fetch environment on both engines, through the C ABI of the built plugins (loaded by the core).
 #include "hilorl/cpp/rng.hpp"
 #include <gtest/gtest.h>
 
@@ -24,16 +24,14 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 using fetch_test::Env;
-using fetch_test::Library;
 using fetch_test::Policy;
 
 namespace {
 
 using Rng = hilorl::sdk::Rng;
 
-const Library& expert() {
-  static Library lib(HLR_FETCH_EXPERT_PLUGIN);
-  return lib;
+const hilorl::ComponentRecord& scripted() {
+  return hilorl_test::component(HLR_FETCH_EXPERT_PLUGIN, "policy.fetch_scripted");
 }
 
 struct Engine {
@@ -44,21 +42,14 @@ struct Engine {
 
 class FetchEnvTest : public ::testing::TestWithParam<Engine> {
  protected:
-  const Library& lib() {
-    static std::map<std::string, std::unique_ptr<Library>> libs;
-    auto& l = libs[GetParam().path];
-    if (!l) l = std::make_unique<Library>(GetParam().path);
-    return *l;
-  }
-  std::unique_ptr<Env> make(const std::string& config = "{}") {
-    return std::make_unique<Env>(lib(), GetParam().id, config);
-  }
+  const hilorl::ComponentRecord& engine() { return hilorl_test::component(GetParam().path, GetParam().id); }
+  std::unique_ptr<Env> make(const std::string& config = "{}") { return std::make_unique<Env>(engine(), config); }
   // Runs the scripted controller for one episode; returns the success metric.
   double scripted_episode(Env& env, Policy& pol, uint64_t seed, double* min_grasp_gap = nullptr) {
     EXPECT_EQ(env.reset(seed), HLR_OK) << env.error();
     hlr_step_result r{};
     double a[4];
-    for (uint32_t s = 0; s < env.spec.max_episode_steps; ++s) {
+    for (uint32_t s = 0; s < env.spec().max_episode_steps; ++s) {
       pol.act(env.obs.data(), a);
       EXPECT_EQ(env.step(a, &r), HLR_OK) << env.error();
       // While both fingers touch the cube with the pads at its height, their gap is the cube's
@@ -74,7 +65,7 @@ class FetchEnvTest : public ::testing::TestWithParam<Engine> {
 
 TEST_P(FetchEnvTest, SpecLayoutAndDefaultPredicates) {
   auto env = make();
-  const hlr_env_spec& s = env->spec;
+  const hlr_env_spec& s = env->spec();
   ASSERT_EQ(s.observation.dim, 31u);
   ASSERT_EQ(s.action.dim, 4u);
   const char* first25[] = {"grip_x", "grip_y", "grip_z", "object_x", "object_y", "object_z", "object_rel_x",
@@ -109,7 +100,7 @@ TEST_P(FetchEnvTest, SpecLayoutAndDefaultPredicates) {
   }
   EXPECT_EQ(count, 64u);  // P0..P63
   EXPECT_EQ(preds[0].at("edges")[11].get<double>(), 0.026);
-  EXPECT_EQ(make("{\"task\": \"pick_lift_place\"}")->spec.max_episode_steps, 100u);
+  EXPECT_EQ(make("{\"task\": \"pick_lift_place\"}")->spec().max_episode_steps, 100u);
 }
 
 TEST_P(FetchEnvTest, ResetObservationLayoutAndUnits) {
@@ -155,7 +146,7 @@ TEST_P(FetchEnvTest, ResetObservationLayoutAndUnits) {
 
 TEST_P(FetchEnvTest, ScriptedControllerSucceedsAndGraspsHold) {
   auto env = make();
-  Policy pol(expert(), "policy.fetch_scripted", env->spec);
+  Policy pol(scripted(), env->spec());
   int ok = 0;
   double min_gap = 1.0;
   for (uint64_t seed = 0; seed < 200; ++seed) ok += scripted_episode(*env, pol, 1000 + seed, &min_gap) > 0.5;
@@ -169,7 +160,7 @@ TEST_P(FetchEnvTest, ScriptedControllerSucceedsAndGraspsHold) {
 TEST_P(FetchEnvTest, CompositeTasks) {
   for (const char* task : {"pick_place_corner", "pick_lift_place"}) {
     auto env = make(std::string("{\"task\": \"") + task + "\"}");
-    Policy pol(expert(), "policy.fetch_scripted", env->spec);
+    Policy pol(scripted(), env->spec());
     int ok = 0;
     for (uint64_t seed = 0; seed < 30; ++seed) ok += scripted_episode(*env, pol, seed) > 0.5;
     EXPECT_GE(ok, 28) << task;
@@ -182,7 +173,7 @@ TEST_P(FetchEnvTest, CompositeTasks) {
   // pick_lift_place refuses success without the lift: the goal on the table reached by pushing
   // only (grip at cube height, never above the lift height) is not enough.
   auto env = make("{\"task\": \"pick_lift_place\", \"goal_in_air_probability\": 0.0, \"lift_height\": 0.7}");
-  Policy pol(expert(), "policy.fetch_scripted", env->spec);
+  Policy pol(scripted(), env->spec());
   EXPECT_EQ(scripted_episode(*env, pol, 2), 1.0);  // the controller lifts first
   ASSERT_EQ(env->reset(2), HLR_OK);
   EXPECT_EQ(env->obs[29], 0.7);
@@ -193,25 +184,25 @@ TEST_P(FetchEnvTest, CompositeTasks) {
 // while the cube is held, not approach (it opens the fingers) but lift or reach; in
 // pick_lift_place reach only once the cube has been lifted.
 TEST_P(FetchEnvTest, InitiationSetsFollowThePhases) {
-  EXPECT_EQ(make()->spec.flags & HLR_ENV_HAS_INITIATION, 0u);  // off by default: the gym has none
+  EXPECT_EQ(make()->spec().flags & HLR_ENV_HAS_INITIATION, 0u);  // off by default: the gym has none
   for (const char* task : {"pick_place", "pick_lift_place"}) {
     auto env = make(std::string("{\"initiation_sets\": true, \"task\": \"") + task + "\"}");
-    ASSERT_NE(env->spec.flags & HLR_ENV_HAS_INITIATION, 0u);
-    Policy pol(expert(), "policy.fetch_scripted", env->spec);
+    ASSERT_NE(env->spec().flags & HLR_ENV_HAS_INITIATION, 0u);
+    Policy pol(scripted(), env->spec());
     const uint32_t lifted = env->feature("was_lifted");
     std::map<std::vector<uint32_t>, int> seen;
     int ok = 0;
     for (uint64_t seed = 0; seed < 20; ++seed) {
       ASSERT_EQ(env->reset(seed), HLR_OK);
       std::vector<uint32_t> a(4);
-      ASSERT_EQ(env->api->skill_available(env->self, a.data()), HLR_OK) << env->error();
+      ASSERT_EQ(env->api()->skill_available(env->self(), a.data()), HLR_OK) << env->error();
       EXPECT_EQ(a, (std::vector<uint32_t>{1, 0, 0, 0})) << task << " seed " << seed;
       hlr_step_result r{};
       double act[4];
-      for (uint32_t s = 0; s < env->spec.max_episode_steps && !r.terminated && !r.truncated; ++s) {
+      for (uint32_t s = 0; s < env->spec().max_episode_steps && !r.terminated && !r.truncated; ++s) {
         pol.act(env->obs.data(), act);
         ASSERT_EQ(env->step(act, &r), HLR_OK);
-        ASSERT_EQ(env->api->skill_available(env->self, a.data()), HLR_OK);
+        ASSERT_EQ(env->api()->skill_available(env->self(), a.data()), HLR_OK);
         EXPECT_GT(a[0] + a[1] + a[2] + a[3], 0u) << "no option may start, seed " << seed << " step " << s;
         EXPECT_FALSE(a[0] && (a[2] || a[3])) << "approach and a holding option at once";
         if (std::string(task) == "pick_lift_place" && env->obs[lifted] < 0.5) {
@@ -239,7 +230,7 @@ TEST_P(FetchEnvTest, ProgressRewardIsPotentialBasedShaping) {
     auto sparse = make("{" + t + "}");
     auto progress = make("{" + t + ", \"reward\": \"progress\", \"progress_scale\": 5.0}");
     auto zero = make("{" + t + ", \"reward\": \"progress\", \"progress_scale\": 0.0}");
-    Policy pol(expert(), "policy.fetch_scripted", sparse->spec);
+    Policy pol(scripted(), sparse->spec());
     for (uint64_t seed : {3u, 11u}) {
       ASSERT_EQ(sparse->reset(seed), HLR_OK);
       ASSERT_EQ(progress->reset(seed), HLR_OK);
@@ -248,7 +239,7 @@ TEST_P(FetchEnvTest, ProgressRewardIsPotentialBasedShaping) {
       int stage_steps = 0;
       hlr_step_result rs{}, rp{}, rz{};
       double a[4];
-      for (uint32_t s = 0; s < sparse->spec.max_episode_steps; ++s) {
+      for (uint32_t s = 0; s < sparse->spec().max_episode_steps; ++s) {
         pol.act(sparse->obs.data(), a);
         ASSERT_EQ(sparse->step(a, &rs), HLR_OK);
         ASSERT_EQ(progress->step(a, &rp), HLR_OK);
@@ -309,7 +300,7 @@ TEST_P(FetchEnvTest, DeterministicPerSeedAndInterleaved) {
 TEST_P(FetchEnvTest, SaveRestoreIsBitExact) {
   const std::string cfg = "{\"terminate_on_success\": false}";
   auto env = make(cfg);
-  Policy pol(expert(), "policy.fetch_scripted", env->spec);
+  Policy pol(scripted(), env->spec());
   ASSERT_EQ(env->reset(11), HLR_OK);
   hlr_step_result r{};
   double a[4];
@@ -329,7 +320,7 @@ TEST_P(FetchEnvTest, SaveRestoreIsBitExact) {
   // Restore into a fresh instance and into the used one; the same actions give the same bits.
   auto fresh = make(cfg);
   for (Env* target : {fresh.get(), env.get()}) {
-    ASSERT_EQ(target->api->restore_state(target->self, blob.data(), blob.size()), HLR_OK) << target->error();
+    ASSERT_EQ(target->api()->restore_state(target->self(), blob.data(), blob.size()), HLR_OK) << target->error();
     EXPECT_EQ(target->save(), blob);
     std::vector<double> again;
     for (int s = 0; s < 10; ++s) {
@@ -340,9 +331,9 @@ TEST_P(FetchEnvTest, SaveRestoreIsBitExact) {
     EXPECT_EQ(0, std::memcmp(again.data(), after.data(), after.size() * sizeof(double)));
   }
   // Truncated and foreign blobs are refused.
-  EXPECT_EQ(env->api->restore_state(env->self, blob.data(), blob.size() - 9), HLR_ERR_CORRUPT);
+  EXPECT_EQ(env->api()->restore_state(env->self(), blob.data(), blob.size() - 9), HLR_ERR_CORRUPT);
   auto other = make("{\"cube_size\": 0.04, \"terminate_on_success\": false}");
-  EXPECT_EQ(other->api->restore_state(other->self, blob.data(), blob.size()), HLR_ERR_CORRUPT);
+  EXPECT_EQ(other->api()->restore_state(other->self(), blob.data(), blob.size()), HLR_ERR_CORRUPT);
   EXPECT_NE(other->error().find("configuration"), std::string::npos) << other->error();
 }
 
@@ -350,7 +341,7 @@ TEST_P(FetchEnvTest, CubeSizeChangesTheCube) {
   auto env = make("{\"cube_size\": 0.03}");
   ASSERT_EQ(env->reset(4), HLR_OK);
   EXPECT_NEAR(env->obs[5], 0.4 + 0.015, 1e-6);
-  Policy pol(expert(), "policy.fetch_scripted", env->spec);
+  Policy pol(scripted(), env->spec());
   int ok = 0;
   double min_gap = 1.0;
   for (uint64_t seed = 0; seed < 40; ++seed) ok += scripted_episode(*env, pol, seed, &min_gap) > 0.5;
@@ -358,8 +349,7 @@ TEST_P(FetchEnvTest, CubeSizeChangesTheCube) {
   // Grasped fingers now rest on the smaller faces.
   EXPECT_GT(min_gap, 0.03 - 0.003);
   EXPECT_LT(min_gap, 0.03 + 0.002);
-  std::string err;
-  EXPECT_EQ(lib().create(GetParam().id, "{\"cube_size\": 0.2}", &err), nullptr);
+  std::string err = hilorl_test::create_failure<hlr_env_api>(engine(), "{\"cube_size\": 0.2}").message;
   EXPECT_NE(err.find("cube_size"), std::string::npos) << err;
 }
 
@@ -378,7 +368,7 @@ TEST_P(FetchEnvTest, CubeRestsWithoutAction) {
 
 TEST_P(FetchEnvTest, SkillStartStatesAndDoneTests) {
   auto env = make();
-  Policy pol(expert(), "policy.fetch_scripted", env->spec);
+  Policy pol(scripted(), env->spec());
   const uint32_t budget[4] = {30, 10, 15, 40};
   for (uint32_t skill = 0; skill < 4; ++skill) {
     int done_count = 0;
@@ -417,7 +407,7 @@ TEST_P(FetchEnvTest, SkillStartStatesAndDoneTests) {
         pol.act(o.data(), a);
         ASSERT_EQ(env->step(a, &r), HLR_OK) << env->error();
         double reward = 0;
-        ASSERT_EQ(env->api->skill_status(env->self, skill, &reward, &done), HLR_OK);
+        ASSERT_EQ(env->api()->skill_status(env->self(), skill, &reward, &done), HLR_OK);
         EXPECT_TRUE(std::isfinite(reward));
         EXPECT_LE(reward, 0.0);
         if (s == 0) reward0 = reward;
@@ -432,7 +422,7 @@ TEST_P(FetchEnvTest, SkillStartStatesAndDoneTests) {
   }
   double reward = 0;
   uint32_t done = 0;
-  EXPECT_EQ(env->api->skill_status(env->self, 4, &reward, &done), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(env->api()->skill_status(env->self(), 4, &reward, &done), HLR_ERR_INVALID_ARGUMENT);
 }
 
 // policy.fetch_scripted with a phase is a perfect option: from every start state its skill's
@@ -446,7 +436,7 @@ TEST_P(FetchEnvTest, ScriptedPhasesArePerfectOptions) {
     auto env = make(std::string("{\"chained_skill_starts\": true, \"task\": \"") + task + "\"}");
     std::vector<std::unique_ptr<Policy>> pol;
     for (const char* ph : phases)
-      pol.push_back(std::make_unique<Policy>(expert(), "policy.fetch_scripted", env->spec,
+      pol.push_back(std::make_unique<Policy>(scripted(), env->spec(),
                                              std::string("{\"phase\": \"") + ph + "\"}"));
     // Runs option k until its skill is done (at most `budget` steps); returns the steps taken or
     // 0 if it was not done.
@@ -457,7 +447,7 @@ TEST_P(FetchEnvTest, ScriptedPhasesArePerfectOptions) {
       for (uint32_t s = 1; s <= budget; ++s) {
         pol[k]->act(env->obs.data(), a);
         EXPECT_EQ(env->step(a, &r), HLR_OK) << env->error();
-        EXPECT_EQ(env->api->skill_status(env->self, k, &reward, &done), HLR_OK);
+        EXPECT_EQ(env->api()->skill_status(env->self(), k, &reward, &done), HLR_OK);
         if (done) return s;
         if (r.terminated || r.truncated) return 0;
       }
@@ -487,8 +477,7 @@ TEST_P(FetchEnvTest, ScriptedPhasesArePerfectOptions) {
     }
     EXPECT_EQ(ok, 10) << task;
   }
-  std::string err;
-  EXPECT_EQ(expert().create("policy.fetch_scripted", R"({"phase": "carry"})", &err), nullptr);
+  const std::string err = hilorl_test::create_failure<hlr_policy_api>(scripted(), R"({"phase": "carry"})").message;
   EXPECT_NE(err.find("phase"), std::string::npos) << err;
 }
 
@@ -505,11 +494,10 @@ TEST_P(FetchEnvTest, BadInputAndLostCube) {
   ASSERT_EQ(env->step(big, &r), HLR_OK);
   ASSERT_EQ(twin->step(unit, &r), HLR_OK);
   EXPECT_EQ(env->obs, twin->obs);
-  std::string err;
-  EXPECT_EQ(lib().create(GetParam().id, "{\"cube_sise\": 0.03}", &err), nullptr);
+  std::string err = hilorl_test::create_failure<hlr_env_api>(engine(), "{\"cube_sise\": 0.03}").message;
   EXPECT_NE(err.find("cube_sise"), std::string::npos) << err;
   EXPECT_NE(err.find("cube_size"), std::string::npos) << err;
-  EXPECT_EQ(lib().create(GetParam().id, "{\"task\": \"stack\"}", &err), nullptr);
+  err = hilorl_test::create_failure<hlr_env_api>(engine(), "{\"task\": \"stack\"}").message;
   EXPECT_NE(err.find("task"), std::string::npos) << err;
   // Carry the cube past the table edge and drop it: the episode ends with the error metric and
   // a finite observation.
@@ -532,19 +520,19 @@ TEST_P(FetchEnvTest, BadInputAndLostCube) {
   EXPECT_EQ(lost->step(unit, &r), HLR_ERR_STATE);
   // Render works.
   uint64_t size = 0;
-  ASSERT_EQ(env->api->render_svg(env->self, nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
+  ASSERT_EQ(env->api()->render_svg(env->self(), nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
   std::string svg(size, '\0');
-  ASSERT_EQ(env->api->render_svg(env->self, svg.data(), size, &size), HLR_OK);
+  ASSERT_EQ(env->api()->render_svg(env->self(), svg.data(), size, &size), HLR_OK);
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
 }
 
 TEST_P(FetchEnvTest, StepDoesNotAllocateAfterWarmUp) {
   auto env = make();
-  Policy pol(expert(), "policy.fetch_scripted", env->spec);
+  Policy pol(scripted(), env->spec());
   ASSERT_EQ(env->reset(5), HLR_OK);
   hlr_step_result r{};
   double a[4];
-  std::vector<double> metrics(env->spec.metric_count);
+  std::vector<double> metrics(env->spec().metric_count);
   for (int s = 0; s < 5; ++s) {
     pol.act(env->obs.data(), a);
     ASSERT_EQ(env->step(a, &r), HLR_OK);
@@ -557,8 +545,8 @@ TEST_P(FetchEnvTest, StepDoesNotAllocateAfterWarmUp) {
     worst |= env->step(a, &r);
     double reward = 0;
     uint32_t done = 0;
-    worst |= env->api->skill_status(env->self, 2, &reward, &done);
-    worst |= env->api->metrics(env->self, metrics.data());
+    worst |= env->api()->skill_status(env->self(), 2, &reward, &done);
+    worst |= env->api()->metrics(env->self(), metrics.data());
   }
   const uint64_t after = g_news.load();
   EXPECT_EQ(worst, HLR_OK);

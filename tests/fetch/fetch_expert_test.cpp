@@ -7,25 +7,15 @@
 #include "plugin_host.hpp"
 
 using fetch_test::Env;
-using fetch_test::Library;
 
 namespace {
 
-const Library& expert() {
-  static Library lib(HLR_FETCH_EXPERT_PLUGIN);
-  return lib;
+const hilorl::ComponentRecord& expert() {
+  return hilorl_test::component(HLR_FETCH_EXPERT_PLUGIN, "predicates.fetch_expert");
 }
 
-struct Preds {
-  const hlr_predicates_api* api;
-  void* self;
-  explicit Preds(const std::string& config = "{}") {
-    std::string err;
-    self = expert().create("predicates.fetch_expert", config, &err);
-    if (!self) throw std::runtime_error(err);
-    api = static_cast<const hlr_predicates_api*>(expert().component("predicates.fetch_expert").api);
-  }
-  ~Preds() { api->destroy(self); }
+struct Preds : hilorl_test::Instance<hlr_predicates_api> {
+  explicit Preds(const std::string& config = "{}") : Instance(expert(), config) {}
 };
 
 // A box with the Fetch names (only the ones Eq. 5 reads plus a decoy), in a shuffled order.
@@ -45,17 +35,17 @@ TEST(FetchExpert, KnownValuesOfEq5) {
   Preds p;
   Box b;
   hlr_box box = b.box();
-  ASSERT_EQ(p.api->bind(p.self, &box), HLR_OK) << p.api->last_error(p.self);
-  ASSERT_EQ(p.api->count(p.self), 2u);
+  ASSERT_EQ(p.api()->bind(p.self(), &box), HLR_OK) << p.last_error();
+  ASSERT_EQ(p.api()->count(p.self()), 2u);
   hlr_predicate_info info{};
-  ASSERT_EQ(p.api->describe(p.self, 0, &info), HLR_OK);
+  ASSERT_EQ(p.api()->describe(p.self(), 0, &info), HLR_OK);
   EXPECT_STREQ(info.id, "fetch_expert.can_grab");
   EXPECT_NE(std::string(info.text).find("|g_left + g_right - 0.1| <= 0.03"), std::string::npos) << info.text;
   ASSERT_EQ(info.source_count, 8u);
   EXPECT_EQ(info.sources[0], 5u);  // object_x
   EXPECT_EQ(info.sources[6], 8u);  // finger_left
   EXPECT_EQ(info.sources[7], 1u);  // finger_right
-  ASSERT_EQ(p.api->describe(p.self, 1, &info), HLR_OK);
+  ASSERT_EQ(p.api()->describe(p.self(), 1, &info), HLR_OK);
   EXPECT_STREQ(info.id, "fetch_expert.is_holding");
 
   std::vector<std::vector<double>> rows = {
@@ -70,7 +60,7 @@ TEST(FetchExpert, KnownValuesOfEq5) {
   std::vector<double> flat;
   for (auto& r : rows) flat.insert(flat.end(), r.begin(), r.end());
   std::vector<double> out(rows.size() * 2, -1);
-  ASSERT_EQ(p.api->evaluate(p.self, static_cast<uint32_t>(rows.size()), flat.data(), out.data()), HLR_OK);
+  ASSERT_EQ(p.api()->evaluate(p.self(), static_cast<uint32_t>(rows.size()), flat.data(), out.data()), HLR_OK);
   const double expect[][2] = {{1, 0}, {0, 1}, {0, 0}, {1, 0}, {0, 0}, {0, 0}};
   for (size_t i = 0; i < rows.size(); ++i) {
     EXPECT_EQ(out[2 * i], expect[i][0]) << "row " << i;
@@ -83,19 +73,21 @@ TEST(FetchExpert, ConfiguredThresholdsAndErrors) {
   Preds p(R"({"predicates": [{"name": "is_holding_small", "t": 0.03, "err": 0.01}]})");
   Box b;
   hlr_box box = b.box();
-  ASSERT_EQ(p.api->bind(p.self, &box), HLR_OK);
-  ASSERT_EQ(p.api->count(p.self), 1u);
+  ASSERT_EQ(p.api()->bind(p.self(), &box), HLR_OK);
+  ASSERT_EQ(p.api()->count(p.self()), 1u);
   auto o = obs(1.3, 0.7, 0.43, 1.302, 0.7, 0.43, 0.015, 0.016);
   double out = -1;
-  ASSERT_EQ(p.api->evaluate(p.self, 1, o.data(), &out), HLR_OK);
+  ASSERT_EQ(p.api()->evaluate(p.self(), 1, o.data(), &out), HLR_OK);
   EXPECT_EQ(out, 1.0);
 
-  std::string err;
-  EXPECT_EQ(expert().create("predicates.fetch_expert", R"({"predicates": [{"name": "x", "t": 0.1, "eps": 1}]})", &err), nullptr);
+  const auto failure = [](const char* config) {
+    return hilorl_test::create_failure<hlr_predicates_api>(expert(), config).message;
+  };
+  std::string err = failure(R"({"predicates": [{"name": "x", "t": 0.1, "eps": 1}]})");
   EXPECT_NE(err.find("predicates[0].eps"), std::string::npos) << err;
-  EXPECT_EQ(expert().create("predicates.fetch_expert", R"({"predicates": [{"name": "x", "t": 0.1, "err": 0}]})", &err), nullptr);
+  err = failure(R"({"predicates": [{"name": "x", "t": 0.1, "err": 0}]})");
   EXPECT_NE(err.find("err"), std::string::npos) << err;
-  EXPECT_EQ(expert().create("predicates.fetch_expert", R"({"thresholds": []})", &err), nullptr);
+  err = failure(R"({"thresholds": []})");
   EXPECT_NE(err.find("thresholds"), std::string::npos) << err;
 
   // Binding to a space without the finger features names the missing one.
@@ -103,22 +95,21 @@ TEST(FetchExpert, ConfiguredThresholdsAndErrors) {
   Box nb;
   nb.names[8] = "claw_left";
   hlr_box bad = nb.box();
-  EXPECT_EQ(q.api->bind(q.self, &bad), HLR_ERR_INVALID_ARGUMENT);
-  EXPECT_NE(std::string(q.api->last_error(q.self)).find("finger_left"), std::string::npos) << q.api->last_error(q.self);
+  EXPECT_EQ(q.api()->bind(q.self(), &bad), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(q.last_error().find("finger_left"), std::string::npos) << q.last_error();
 }
 
 TEST(FetchExpert, InsideTheEnvironment) {
-  Library bullet(HLR_FETCH_BULLET_PLUGIN);
-  Env env(bullet, "env.fetch_bullet");
+  Env env(hilorl_test::component(HLR_FETCH_BULLET_PLUGIN, "env.fetch_bullet"));
   Preds p;
-  ASSERT_EQ(p.api->bind(p.self, &env.spec.observation), HLR_OK) << p.api->last_error(p.self);
+  ASSERT_EQ(p.api()->bind(p.self(), &env.spec().observation), HLR_OK) << p.last_error();
   double out[2];
   // Normal start: neither; grab start: can grab; lift start (grasped): holding.
   const double expect[3][2] = {{0, 0}, {1, 0}, {0, 1}};
   for (uint32_t skill = 0; skill < 3; ++skill) {
     for (uint64_t seed = 0; seed < 5; ++seed) {
       ASSERT_EQ(env.skill_reset(skill, seed), HLR_OK);
-      ASSERT_EQ(p.api->evaluate(p.self, 1, env.obs.data(), out), HLR_OK);
+      ASSERT_EQ(p.api()->evaluate(p.self(), 1, env.obs.data(), out), HLR_OK);
       EXPECT_EQ(out[0], expect[skill][0]) << "skill " << skill << " seed " << seed;
       EXPECT_EQ(out[1], expect[skill][1]) << "skill " << skill << " seed " << seed;
     }
@@ -132,14 +123,12 @@ namespace {
 // The default predicates (Table 9) through the generic generator: 64 predicates whose truths
 // at known start states are the expected bins.
 TEST(FetchDefaultPredicates, ThroughPredicatesInterval) {
-  Library interval(HLR_PREDICATES_INTERVAL_PLUGIN);
-  Library ode(HLR_FETCH_ODE_PLUGIN);
-  Env env(ode, "env.fetch_ode");
-  std::string err;
-  void* self = interval.create("predicates.interval", env.spec.default_predicates_json, &err);
-  ASSERT_NE(self, nullptr) << err;
-  auto* api = static_cast<const hlr_predicates_api*>(interval.component("predicates.interval").api);
-  ASSERT_EQ(api->bind(self, &env.spec.observation), HLR_OK) << api->last_error(self);
+  Env env(hilorl_test::component(HLR_FETCH_ODE_PLUGIN, "env.fetch_ode"));
+  hilorl_test::Instance<hlr_predicates_api> interval(hilorl_test::component(HLR_PREDICATES_INTERVAL_PLUGIN, "predicates.interval"),
+                                                     env.spec().default_predicates_json);
+  const hlr_predicates_api* api = interval.api();
+  void* self = interval.self();
+  ASSERT_EQ(api->bind(self, &env.spec().observation), HLR_OK) << interval.last_error();
   const uint32_t n = api->count(self);
   ASSERT_EQ(n, 64u);
   std::vector<double> out(n);
@@ -180,7 +169,6 @@ TEST(FetchDefaultPredicates, ThroughPredicatesInterval) {
   }
   // Reach start: the cube is above the lift height (P61).
   EXPECT_EQ(out[61], 1.0);
-  api->destroy(self);
 }
 
 }  // namespace

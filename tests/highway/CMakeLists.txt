@@ -1,6 +1,6 @@
-# Tests of the highway simulation library and the env.highway plugin (loaded with dlopen).
+# Tests of the highway simulation library and the env.highway plugin (loaded by the core).
 add_executable(test_highway test_physics.cpp test_collision.cpp test_episode.cpp test_plugin.cpp)
-target_link_libraries(test_highway PRIVATE hilorl_highway_sim hilorl::abi GTest::gtest_main ${CMAKE_DL_LIBS})
+target_link_libraries(test_highway PRIVATE hilorl_highway_sim hilorl::core GTest::gtest_main)
 target_compile_definitions(test_highway PRIVATE HIGHWAY_PLUGIN_PATH="$<TARGET_FILE:hilorl_highway>")
 add_dependencies(test_highway hilorl_highway)
 include(GoogleTest)

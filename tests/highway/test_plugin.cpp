@@ -1,77 +1,34 @@
-// env.highway through the C ABI, loaded with dlopen as the core loads it.
-#include <dlfcn.h>
+// env.highway through the C ABI, loaded by the core's registry as the runtime loads it.
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
-#include "hilorl/plugin.h"
+#include "../common/plugin_component.hpp"
 
 namespace {
 
-struct Plugin {
-  void* handle = nullptr;
-  const hlr_component* env = nullptr;
-  Plugin() {
-    handle = dlopen(HIGHWAY_PLUGIN_PATH, RTLD_NOW | RTLD_LOCAL);
-    if (!handle) return;
-    const auto* p = static_cast<const hlr_plugin*>(dlsym(handle, HLR_PLUGIN_ENTRY_SYMBOL));
-    if (!p) return;
-    for (uint32_t i = 0; i < p->component_count; ++i)
-      if (std::strcmp(p->components[i].id, "env.highway") == 0) env = &p->components[i];
-  }
-  ~Plugin() {
-    if (handle) dlclose(handle);
-  }
-};
+const hilorl::ComponentRecord& highway() { return hilorl_test::component(HIGHWAY_PLUGIN_PATH, "env.highway"); }
 
-Plugin& plugin() {
-  static Plugin p;
-  return p;
-}
-
-struct Env {
-  void* self = nullptr;
-  const hlr_env_api* api = nullptr;
-  hlr_status status = HLR_OK;
-  std::string error;
-  explicit Env(const char* config) {
-    const hlr_component* c = plugin().env;
-    api = static_cast<const hlr_env_api*>(c->api);
-    char err[512] = {0};
-    status = c->create(config, nullptr, &self, err, sizeof err);
-    error = err;
-  }
-  ~Env() {
-    if (self) api->destroy(self);
-  }
-  hlr_env_spec spec() const {
-    hlr_env_spec s{};
-    s.struct_size = sizeof s;
-    EXPECT_EQ(api->get_spec(self, &s), HLR_OK);
-    return s;
-  }
+struct Env : hilorl::Environment {
+  explicit Env(const char* config) : Environment(highway(), config, hilorl::default_host()) {}
 };
 
 }  // namespace
 
 TEST(Plugin, LoadsAndDescribesItself) {
-  ASSERT_NE(plugin().handle, nullptr) << dlerror();
-  ASSERT_NE(plugin().env, nullptr);
-  EXPECT_EQ(plugin().env->kind, HLR_KIND_ENV);
-  const auto defaults = nlohmann::json::parse(plugin().env->default_config_json);
+  EXPECT_EQ(highway().component->kind, HLR_KIND_ENV);
+  const auto defaults = nlohmann::json::parse(highway().component->default_config_json);
   EXPECT_EQ(defaults.at("scenario"), "highway");
   EXPECT_EQ(defaults.at("lanes_count"), 4);
   EXPECT_EQ(defaults.at("policy_frequency"), 5);
 
   Env env("{}");
-  ASSERT_EQ(env.status, HLR_OK) << env.error;
-  const hlr_env_spec s = env.spec();
+  const hlr_env_spec& s = env.spec();
   EXPECT_EQ(s.observation.dim, 31u);
   EXPECT_STREQ(s.observation.names[0], "ego_present");
   EXPECT_STREQ(s.observation.names[6], "ahead_x");
@@ -91,8 +48,7 @@ TEST(Plugin, LoadsAndDescribesItself) {
 
 TEST(Plugin, DefaultPredicatesAreTable8) {
   Env env("{}");
-  ASSERT_EQ(env.status, HLR_OK) << env.error;
-  const hlr_env_spec s = env.spec();
+  const hlr_env_spec& s = env.spec();
   ASSERT_NE(s.default_predicates_json, nullptr);
   const auto j = nlohmann::json::parse(s.default_predicates_json);
   const auto& p = j.at("predicates");
@@ -137,34 +93,32 @@ TEST(Plugin, BadConfigsNameTheKey) {
                {R"({"accelerate_holds_lane": "yes"})", "accelerate_holds_lane"},
                {"{not json", "JSON"}};
   for (const auto& c : cases) {
-    Env env(c.config);
-    EXPECT_EQ(env.status, HLR_ERR_INVALID_ARGUMENT) << c.config;
-    EXPECT_NE(env.error.find(c.needle), std::string::npos) << c.config << " -> " << env.error;
+    const hilorl_test::CreateFailure failed = hilorl_test::create_failure<hlr_env_api>(highway(), c.config);
+    EXPECT_EQ(failed.status, HLR_ERR_INVALID_ARGUMENT) << c.config;
+    EXPECT_NE(failed.message.find(c.needle), std::string::npos) << c.config << " -> " << failed.message;
   }
-  Env ok(R"({"scenario": "overtake", "observation": "kinematics", "initial_lane_id": 1, "collision_culling": "fcl_broadphase"})");
-  EXPECT_EQ(ok.status, HLR_OK) << ok.error;
+  EXPECT_NO_THROW(Env(R"({"scenario": "overtake", "observation": "kinematics", "initial_lane_id": 1, "collision_culling": "fcl_broadphase"})"));
 }
 
 TEST(Plugin, StepsClipsRejectsNaNAndTruncates) {
   Env a("{}"), b("{}");
-  ASSERT_EQ(a.status, HLR_OK);
   std::vector<double> oa(31), ob(31);
-  ASSERT_EQ(a.api->reset(a.self, 4, oa.data()), HLR_OK);
-  ASSERT_EQ(b.api->reset(b.self, 4, ob.data()), HLR_OK);
+  ASSERT_EQ(a.api()->reset(a.self(), 4, oa.data()), HLR_OK);
+  ASSERT_EQ(b.api()->reset(b.self(), 4, ob.data()), HLR_OK);
   EXPECT_EQ(oa, ob);
   hlr_step_result ra{sizeof(hlr_step_result), 0, 0, 0}, rb = ra;
   const double big[2] = {7.0, 0.0}, one[2] = {1.0, 0.0};
-  ASSERT_EQ(a.api->step(a.self, big, oa.data(), &ra), HLR_OK);
-  ASSERT_EQ(b.api->step(b.self, one, ob.data(), &rb), HLR_OK);
+  ASSERT_EQ(a.api()->step(a.self(), big, oa.data(), &ra), HLR_OK);
+  ASSERT_EQ(b.api()->step(b.self(), one, ob.data(), &rb), HLR_OK);
   EXPECT_EQ(oa, ob);  // clipped to the bounds
   EXPECT_EQ(ra.reward, rb.reward);
   const double nan[2] = {std::numeric_limits<double>::quiet_NaN(), 0};
   std::vector<uint8_t> before(1 << 16), after(1 << 16);
   uint64_t n1 = 0, n2 = 0;
-  ASSERT_EQ(a.api->save_state(a.self, before.data(), before.size(), &n1), HLR_OK);
-  EXPECT_EQ(a.api->step(a.self, nan, oa.data(), &ra), HLR_ERR_NUMERIC);
-  EXPECT_NE(std::string(a.api->last_error(a.self)).find("acceleration"), std::string::npos);
-  ASSERT_EQ(a.api->save_state(a.self, after.data(), after.size(), &n2), HLR_OK);
+  ASSERT_EQ(a.api()->save_state(a.self(), before.data(), before.size(), &n1), HLR_OK);
+  EXPECT_EQ(a.api()->step(a.self(), nan, oa.data(), &ra), HLR_ERR_NUMERIC);
+  EXPECT_NE(hilorl_test::last_error(a).find("acceleration"), std::string::npos);
+  ASSERT_EQ(a.api()->save_state(a.self(), after.data(), after.size(), &n2), HLR_OK);
   before.resize(n1), after.resize(n2);
   EXPECT_EQ(before, after);  // the state is untouched
   // Braking keeps the episode alive until the time limit truncates it at step 100.
@@ -172,14 +126,14 @@ TEST(Plugin, StepsClipsRejectsNaNAndTruncates) {
   uint32_t steps = 1;
   hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0};
   while (!r.terminated && !r.truncated) {
-    ASSERT_EQ(a.api->step(a.self, brake, oa.data(), &r), HLR_OK);
+    ASSERT_EQ(a.api()->step(a.self(), brake, oa.data(), &r), HLR_OK);
     ++steps;
   }
   EXPECT_EQ(steps, 100u);
   EXPECT_EQ(r.truncated, 1u);
-  EXPECT_EQ(a.api->step(a.self, brake, oa.data(), &r), HLR_ERR_STATE);
+  EXPECT_EQ(a.api()->step(a.self(), brake, oa.data(), &r), HLR_ERR_STATE);
   std::vector<double> m(7);
-  ASSERT_EQ(a.api->metrics(a.self, m.data()), HLR_OK);
+  ASSERT_EQ(a.api()->metrics(a.self(), m.data()), HLR_OK);
   EXPECT_EQ(m[0], 0.0);
   EXPECT_EQ(m[5], 1.0);  // survived the episode: success on the highway
 }
@@ -187,27 +141,27 @@ TEST(Plugin, StepsClipsRejectsNaNAndTruncates) {
 TEST(Plugin, SaveRestoreAndRenderThroughTheAbi) {
   Env a("{}"), b("{}");
   std::vector<double> oa(31), ob(31);
-  ASSERT_EQ(a.api->reset(a.self, 9, oa.data()), HLR_OK);
+  ASSERT_EQ(a.api()->reset(a.self(), 9, oa.data()), HLR_OK);
   const double act[2] = {0.2, 0.01};
   hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0};
-  for (int t = 0; t < 5; ++t) ASSERT_EQ(a.api->step(a.self, act, oa.data(), &r), HLR_OK);
+  for (int t = 0; t < 5; ++t) ASSERT_EQ(a.api()->step(a.self(), act, oa.data(), &r), HLR_OK);
   uint64_t size = 0;
-  EXPECT_EQ(a.api->save_state(a.self, nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(a.api()->save_state(a.self(), nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
   std::vector<uint8_t> blob(size);
-  ASSERT_EQ(a.api->save_state(a.self, blob.data(), blob.size(), &size), HLR_OK);
-  ASSERT_EQ(b.api->restore_state(b.self, blob.data(), blob.size()), HLR_OK);
+  ASSERT_EQ(a.api()->save_state(a.self(), blob.data(), blob.size(), &size), HLR_OK);
+  ASSERT_EQ(b.api()->restore_state(b.self(), blob.data(), blob.size()), HLR_OK);
   hlr_step_result rb = r;
-  ASSERT_EQ(a.api->step(a.self, act, oa.data(), &r), HLR_OK);
-  ASSERT_EQ(b.api->step(b.self, act, ob.data(), &rb), HLR_OK);
+  ASSERT_EQ(a.api()->step(a.self(), act, oa.data(), &r), HLR_OK);
+  ASSERT_EQ(b.api()->step(b.self(), act, ob.data(), &rb), HLR_OK);
   EXPECT_EQ(oa, ob);
   EXPECT_EQ(r.reward, rb.reward);
   std::vector<uint8_t> junk(blob.size(), 0xab);
-  EXPECT_EQ(b.api->restore_state(b.self, junk.data(), junk.size()), HLR_ERR_CORRUPT);
+  EXPECT_EQ(b.api()->restore_state(b.self(), junk.data(), junk.size()), HLR_ERR_CORRUPT);
 
   uint64_t n = 0;
-  EXPECT_EQ(a.api->render_svg(a.self, nullptr, 0, &n), HLR_ERR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(a.api()->render_svg(a.self(), nullptr, 0, &n), HLR_ERR_BUFFER_TOO_SMALL);
   std::string svg(n, '\0');
-  ASSERT_EQ(a.api->render_svg(a.self, svg.data(), svg.size(), &n), HLR_OK);
+  ASSERT_EQ(a.api()->render_svg(a.self(), svg.data(), svg.size(), &n), HLR_OK);
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
   EXPECT_NE(svg.find("ego 0"), std::string::npos);
@@ -218,31 +172,30 @@ TEST(Plugin, SkillsThroughTheAbi) {
   Env env("{}");
   std::vector<double> o(31);
   for (uint32_t k = 0; k < 4; ++k) {
-    ASSERT_EQ(env.api->skill_reset(env.self, k, 3, o.data()), HLR_OK) << env.api->last_error(env.self);
+    ASSERT_EQ(env.api()->skill_reset(env.self(), k, 3, o.data()), HLR_OK) << hilorl_test::last_error(env);
     const double act[2] = {0, 0};
     hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0};
-    ASSERT_EQ(env.api->step(env.self, act, o.data(), &r), HLR_OK);
+    ASSERT_EQ(env.api()->step(env.self(), act, o.data(), &r), HLR_OK);
     double reward = 0;
     uint32_t done = 7;
-    ASSERT_EQ(env.api->skill_status(env.self, k, &reward, &done), HLR_OK);
+    ASSERT_EQ(env.api()->skill_status(env.self(), k, &reward, &done), HLR_OK);
     EXPECT_TRUE(std::isfinite(reward));
     EXPECT_LE(done, 1u);
   }
-  EXPECT_EQ(env.api->skill_reset(env.self, 4, 3, o.data()), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(env.api()->skill_reset(env.self(), 4, 3, o.data()), HLR_ERR_INVALID_ARGUMENT);
   // Initiation sets: declared, and the lane keepers may always start.
   EXPECT_TRUE(env.spec().flags & HLR_ENV_HAS_INITIATION);
-  ASSERT_EQ(env.api->reset(env.self, 5, o.data()), HLR_OK);
+  ASSERT_EQ(env.api()->reset(env.self(), 5, o.data()), HLR_OK);
   uint32_t available[4] = {7, 7, 7, 7};
-  ASSERT_EQ(env.api->skill_available(env.self, available), HLR_OK) << env.api->last_error(env.self);
+  ASSERT_EQ(env.api()->skill_available(env.self(), available), HLR_OK) << hilorl_test::last_error(env);
   EXPECT_EQ(available[0], 1u);
   EXPECT_EQ(available[1], 1u);
   for (uint32_t a : available) EXPECT_LE(a, 1u);
-  EXPECT_EQ(env.api->skill_available(env.self, nullptr), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(env.api()->skill_available(env.self(), nullptr), HLR_ERR_INVALID_ARGUMENT);
   Env one(R"({"lanes_count": 1})");
-  ASSERT_EQ(one.status, HLR_OK) << one.error;
   EXPECT_EQ(one.spec().skill_count, 2u);  // no lane to merge into
-  ASSERT_EQ(one.api->reset(one.self, 5, o.data()), HLR_OK);
+  ASSERT_EQ(one.api()->reset(one.self(), 5, o.data()), HLR_OK);
   uint32_t keepers[2] = {0, 0};
-  ASSERT_EQ(one.api->skill_available(one.self, keepers), HLR_OK);
+  ASSERT_EQ(one.api()->skill_available(one.self(), keepers), HLR_OK);
   EXPECT_EQ(keepers[0] + keepers[1], 2u);
 }

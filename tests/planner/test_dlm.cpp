@@ -227,8 +227,8 @@ TEST(DlmModel, HardCircuitIsTheBooleanOperators) {
 
 // ------------------------------------------------------------------ through the plugin ABI
 
-const hlr_component& comp() { return hilorl_test::loaded_component(DLM_PLUGIN, "planner.dlm"); }
-const hlr_planner_api* api() { return static_cast<const hlr_planner_api*>(comp().api); }
+const hilorl::ComponentRecord& comp() { return hilorl_test::component(DLM_PLUGIN, "planner.dlm"); }
+const hlr_planner_api* api() { return static_cast<const hlr_planner_api*>(comp().component->api); }
 
 struct Planner : hilorl_test::PlannerHandle {
   explicit Planner(const std::string& cfg) : PlannerHandle(comp(), cfg) {}
@@ -255,13 +255,12 @@ TEST(DlmPlanner, ExtractedFormulaIsFaithfulOnRandomCrispInputs) {
     // extraction is exact by construction and must agree everywhere.
     for (const char* cfg : {R"({"depth": 2, "width": 8})", R"({"depth": 3, "width": 8})"}) {
       Planner p(cfg);
-      ASSERT_NE(p.self, nullptr) << p.error;
       const uint32_t C = 20, n = 3;
-      ASSERT_EQ(api()->bind(p.self, C, n, seed), HLR_OK);
+      ASSERT_EQ(api()->bind(p.self(), C, n, seed), HLR_OK);
       Rng r{seed * 7};
       const uint32_t N = 10000;
       std::vector<double> x = crisp(r, static_cast<size_t>(N) * C), y(static_cast<size_t>(N) * n);
-      ASSERT_EQ(api()->forward(p.self, N, x.data(), 0, 0, y.data()), HLR_OK);
+      ASSERT_EQ(api()->forward(p.self(), N, x.data(), 0, 0, y.data()), HLR_OK);
       for (uint32_t o = 0; o < n; ++o) {
         auto [idx, text] = p.explain(o);
         hilorl_test::Formula f(text);
@@ -287,13 +286,12 @@ TEST(DlmPlanner, ExtractedFormulaIsFaithfulOnRandomCrispInputs) {
 TEST(DlmPlanner, ExtractedFormulaIsFaithfulWithResidualInputs) {
   for (uint64_t seed : {1u, 2u, 3u, 4u}) {
     Planner p(R"({"depth": 2, "width": 4, "residual": true, "explain_max_channels": 16})");
-    ASSERT_NE(p.self, nullptr) << p.error;
     const uint32_t C = 6, n = 3;
-    ASSERT_EQ(api()->bind(p.self, C, n, seed), HLR_OK);
+    ASSERT_EQ(api()->bind(p.self(), C, n, seed), HLR_OK);
     std::vector<double> x(64 * C), y(64 * n);
     for (uint32_t a = 0; a < 64; ++a)
       for (uint32_t i = 0; i < C; ++i) x[a * C + i] = (a >> i) & 1u;  // every crisp input
-    ASSERT_EQ(api()->forward(p.self, 64, x.data(), 0, 0, y.data()), HLR_OK);
+    ASSERT_EQ(api()->forward(p.self(), 64, x.data(), 0, 0, y.data()), HLR_OK);
     for (uint32_t o = 0; o < n; ++o) {
       auto [idx, text] = p.explain(o);
       hilorl_test::Formula f(text);
@@ -309,9 +307,8 @@ TEST(DlmPlanner, ExtractedFormulaIsFaithfulWithResidualInputs) {
 // anneals (0.95 per epoch here, faster than the RL default) until the hard circuit is exact.
 void learn_rule(const char* config, uint64_t bind_seed, uint64_t data_seed) {
   Planner p(config);
-  ASSERT_NE(p.self, nullptr) << p.error;
   const uint32_t C = 20, n = 2, B = 128;
-  ASSERT_EQ(api()->bind(p.self, C, n, bind_seed), HLR_OK);
+  ASSERT_EQ(api()->bind(p.self(), C, n, bind_seed), HLR_OK);
   hlr_planner_params prm = p.params();
   std::vector<double> m1(prm.count, 0.0), m2(prm.count, 0.0);
   auto target = [](const double* x) { return (x[1] > 0.5 && x[3] < 0.5) || x[5] > 0.5; };
@@ -324,7 +321,7 @@ void learn_rule(const char* config, uint64_t bind_seed, uint64_t data_seed) {
     for (int it = 0; it < 10; ++it, ++step) {
       std::vector<double> x = crisp(r, B * C);
       std::fill(prm.grads, prm.grads + prm.count, 0.0);
-      ASSERT_EQ(api()->forward(p.self, B, x.data(), 1, step, logits.data()), HLR_OK);
+      ASSERT_EQ(api()->forward(p.self(), B, x.data(), 1, step, logits.data()), HLR_OK);
       for (uint32_t b = 0; b < B; ++b) {
         const double* z = &logits[b * n];
         const double mx = std::max(z[0], z[1]);
@@ -334,7 +331,7 @@ void learn_rule(const char* config, uint64_t bind_seed, uint64_t data_seed) {
         dl[b * n + 0] = (e0 / (e0 + e1) - (t == 0)) / B;
         dl[b * n + 1] = (e1 / (e0 + e1) - (t == 1)) / B;
       }
-      ASSERT_EQ(api()->backward(p.self, dl.data()), HLR_OK);
+      ASSERT_EQ(api()->backward(p.self(), dl.data()), HLR_OK);
       for (uint64_t i = 0; i < prm.count; ++i) {
         const double g = prm.grads[i];
         m1[i] = b1 * m1[i] + (1 - b1) * g;
@@ -344,9 +341,9 @@ void learn_rule(const char* config, uint64_t bind_seed, uint64_t data_seed) {
       }
     }
     hlr_planner_schedule st{};
-    ASSERT_EQ(api()->schedule(p.self, HLR_SCHEDULE_EPOCH, train_correct >= 0.98 * 10 * B, &st), HLR_OK);
+    ASSERT_EQ(api()->schedule(p.self(), HLR_SCHEDULE_EPOCH, train_correct >= 0.98 * 10 * B, &st), HLR_OK);
     std::vector<double> x = crisp(r, 512 * C), y(512 * n);
-    ASSERT_EQ(api()->forward(p.self, 512, x.data(), 0, 0, y.data()), HLR_OK);
+    ASSERT_EQ(api()->forward(p.self(), 512, x.data(), 0, 0, y.data()), HLR_OK);
     uint32_t correct = 0;
     for (uint32_t b = 0; b < 512; ++b) correct += argmax(&y[b * n], n) == (target(&x[b * C]) ? 1 : 0);
     if (correct == 512 && epoch > 10) break;
@@ -355,7 +352,7 @@ void learn_rule(const char* config, uint64_t bind_seed, uint64_t data_seed) {
   std::vector<double> x = crisp(r, 4096 * C), y(4096 * n);
   for (uint32_t b = 0; b < 4096; ++b)
     for (uint32_t i = 0; i < 6; ++i) x[b * C + i] = (b >> i) & 1u;
-  ASSERT_EQ(api()->forward(p.self, 4096, x.data(), 0, 0, y.data()), HLR_OK);
+  ASSERT_EQ(api()->forward(p.self(), 4096, x.data(), 0, 0, y.data()), HLR_OK);
   uint32_t correct = 0;
   for (uint32_t b = 0; b < 4096; ++b) correct += argmax(&y[b * n], n) == (target(&x[b * C]) ? 1 : 0);
   ASSERT_EQ(correct, 4096u);
@@ -386,56 +383,56 @@ TEST(DlmPlanner, LearnsTheRuleWithResidualInputs) {
 
 TEST(DlmPlanner, SaveLoadRoundTripAndCorruptBlobs) {
   Planner a(R"({"depth": 2, "width": 8, "residual": true})");
-  ASSERT_EQ(api()->bind(a.self, 10, 3, 8), HLR_OK);
+  ASSERT_EQ(api()->bind(a.self(), 10, 3, 8), HLR_OK);
   hlr_planner_schedule st{};
-  api()->schedule(a.self, HLR_SCHEDULE_EPOCH, 1, &st);
+  api()->schedule(a.self(), HLR_SCHEDULE_EPOCH, 1, &st);
   std::vector<uint8_t> blob = a.save();
   Planner b(R"({"depth": 2, "width": 8, "residual": true})");
-  ASSERT_EQ(api()->load(b.self, blob.data(), blob.size()), HLR_OK) << b.last();
+  ASSERT_EQ(api()->load(b.self(), blob.data(), blob.size()), HLR_OK) << b.last_error();
   EXPECT_EQ(b.save(), blob);
   Rng r{5};
   std::vector<double> x(6 * 10), ya(18), yb(18);
   for (auto& v : x) v = r.uniform();
   for (uint32_t train : {0u, 1u}) {
-    ASSERT_EQ(api()->forward(a.self, 6, x.data(), train, 3, ya.data()), HLR_OK);
-    ASSERT_EQ(api()->forward(b.self, 6, x.data(), train, 3, yb.data()), HLR_OK);
+    ASSERT_EQ(api()->forward(a.self(), 6, x.data(), train, 3, ya.data()), HLR_OK);
+    ASSERT_EQ(api()->forward(b.self(), 6, x.data(), train, 3, yb.data()), HLR_OK);
     EXPECT_EQ(ya, yb);
   }
   hlr_planner_schedule sb{};
-  api()->schedule(b.self, HLR_SCHEDULE_EPOCH, 0, &sb);
-  api()->schedule(a.self, HLR_SCHEDULE_EPOCH, 0, &st);
+  api()->schedule(b.self(), HLR_SCHEDULE_EPOCH, 0, &sb);
+  api()->schedule(a.self(), HLR_SCHEDULE_EPOCH, 0, &st);
   EXPECT_EQ(st.temperature, sb.temperature);
 
   // Every single flipped byte, truncation at every length, empty and foreign blobs.
   for (size_t i = 0; i < blob.size(); i += 7) {
     std::vector<uint8_t> bad = blob;
     bad[i] ^= 0x5A;
-    EXPECT_EQ(api()->load(b.self, bad.data(), bad.size()), HLR_ERR_CORRUPT) << "byte " << i;
+    EXPECT_EQ(api()->load(b.self(), bad.data(), bad.size()), HLR_ERR_CORRUPT) << "byte " << i;
   }
   for (size_t n = 0; n < blob.size(); n += 13)
-    EXPECT_EQ(api()->load(b.self, blob.data(), n), HLR_ERR_CORRUPT) << "length " << n;
+    EXPECT_EQ(api()->load(b.self(), blob.data(), n), HLR_ERR_CORRUPT) << "length " << n;
   std::vector<uint8_t> junk(200, 0xAB);
-  EXPECT_EQ(api()->load(b.self, junk.data(), junk.size()), HLR_ERR_CORRUPT);
-  EXPECT_NE(b.last().find("bad magic"), std::string::npos) << b.last();
+  EXPECT_EQ(api()->load(b.self(), junk.data(), junk.size()), HLR_ERR_CORRUPT);
+  EXPECT_NE(b.last_error().find("bad magic"), std::string::npos) << b.last_error();
   // b still works after the rejected loads.
-  ASSERT_EQ(api()->forward(b.self, 6, x.data(), 0, 0, yb.data()), HLR_OK);
-  ASSERT_EQ(api()->forward(a.self, 6, x.data(), 0, 0, ya.data()), HLR_OK);
+  ASSERT_EQ(api()->forward(b.self(), 6, x.data(), 0, 0, yb.data()), HLR_OK);
+  ASSERT_EQ(api()->forward(a.self(), 6, x.data(), 0, 0, ya.data()), HLR_OK);
   EXPECT_EQ(ya, yb);
   // A blob of another shape names the config keys.
   Planner c(R"({"depth": 3, "width": 8, "residual": true})");
-  EXPECT_EQ(api()->load(c.self, blob.data(), blob.size()), HLR_ERR_INVALID_ARGUMENT);
-  EXPECT_NE(c.last().find("depth"), std::string::npos) << c.last();
+  EXPECT_EQ(api()->load(c.self(), blob.data(), blob.size()), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(c.last_error().find("depth"), std::string::npos) << c.last_error();
 }
 
 TEST(DlmPlanner, SeededDeterminism) {
   auto run = [](uint64_t bind_seed, uint64_t noise_seed) {
     Planner p("{}");
-    api()->bind(p.self, 12, 4, bind_seed);
+    api()->bind(p.self(), 12, 4, bind_seed);
     Rng r{1};
     std::vector<double> x(8 * 12), y(32), dl(32, 0.25);
     for (auto& v : x) v = r.uniform();
-    api()->forward(p.self, 8, x.data(), 1, noise_seed, y.data());
-    api()->backward(p.self, dl.data());
+    api()->forward(p.self(), 8, x.data(), 1, noise_seed, y.data());
+    api()->backward(p.self(), dl.data());
     hlr_planner_params prm = p.params();
     std::vector<double> out = y;
     out.insert(out.end(), prm.grads, prm.grads + prm.count);
@@ -448,33 +445,31 @@ TEST(DlmPlanner, SeededDeterminism) {
 
 TEST(DlmPlanner, ScheduleDecaysAfterSuccessAndRestarts) {
   Planner p(R"({"temperature": 1.0, "temperature_decay": 0.5, "noise": 0.2, "noise_decay": 0.5, "dropout": 0.1, "dropout_decay": 0.5, "temperature_min": 0.2})");
-  ASSERT_NE(p.self, nullptr) << p.error;
   hlr_planner_schedule s{};
-  ASSERT_EQ(api()->schedule(p.self, HLR_SCHEDULE_EPOCH, 0, &s), HLR_OK);
+  ASSERT_EQ(api()->schedule(p.self(), HLR_SCHEDULE_EPOCH, 0, &s), HLR_OK);
   EXPECT_EQ(s.temperature, 1.0);  // no success yet: no annealing
-  api()->schedule(p.self, HLR_SCHEDULE_EPOCH, 1, &s);
+  api()->schedule(p.self(), HLR_SCHEDULE_EPOCH, 1, &s);
   EXPECT_EQ(s.temperature, 0.5);
   EXPECT_EQ(s.noise, 0.1);
   EXPECT_EQ(s.dropout, 0.05);
-  api()->schedule(p.self, HLR_SCHEDULE_EPOCH, 0, &s);  // keeps annealing once started
+  api()->schedule(p.self(), HLR_SCHEDULE_EPOCH, 0, &s);  // keeps annealing once started
   EXPECT_EQ(s.temperature, 0.25);
-  api()->schedule(p.self, HLR_SCHEDULE_EPOCH, 0, &s);  // 0.125 <= 0.2: failed run, restart
+  api()->schedule(p.self(), HLR_SCHEDULE_EPOCH, 0, &s);  // 0.125 <= 0.2: failed run, restart
   EXPECT_EQ(s.temperature, 1.0);
   EXPECT_EQ(s.noise, 0.2);
   EXPECT_EQ(s.restarts, 1u);
-  api()->schedule(p.self, HLR_SCHEDULE_RESTART, 0, &s);
+  api()->schedule(p.self(), HLR_SCHEDULE_RESTART, 0, &s);
   EXPECT_EQ(s.restarts, 2u);
-  EXPECT_EQ(api()->schedule(p.self, 9, 0, &s), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(api()->schedule(p.self(), 9, 0, &s), HLR_ERR_INVALID_ARGUMENT);
 }
 
 TEST(DlmPlanner, ScheduleCanHoldItsFloorInsteadOfRestarting) {
   Planner p(R"({"temperature": 1.0, "temperature_decay": 0.5, "temperature_min": 0.2, "restart_at_min": false})");
-  ASSERT_NE(p.self, nullptr) << p.error;
   hlr_planner_schedule s{};
-  for (int e = 0; e < 6; ++e) ASSERT_EQ(api()->schedule(p.self, HLR_SCHEDULE_EPOCH, 1, &s), HLR_OK);
+  for (int e = 0; e < 6; ++e) ASSERT_EQ(api()->schedule(p.self(), HLR_SCHEDULE_EPOCH, 1, &s), HLR_OK);
   EXPECT_EQ(s.temperature, 0.2);  // 1 -> 0.5 -> 0.25 -> 0.2 (the floor), and it stays there
   EXPECT_EQ(s.restarts, 0u);
-  api()->schedule(p.self, HLR_SCHEDULE_RESTART, 0, &s);  // an explicit restart still works
+  api()->schedule(p.self(), HLR_SCHEDULE_RESTART, 0, &s);  // an explicit restart still works
   EXPECT_EQ(s.temperature, 1.0);
   EXPECT_EQ(s.restarts, 1u);
 }
@@ -491,20 +486,20 @@ TEST(DlmPlanner, ErrorsNameTheCulprit) {
                {R"({"dropout": 1})", "planner.dlm.dropout"},
                {R"({"detph": 3})", "did you mean 'depth'"}};
   for (const auto& c : cases) {
-    Planner p(c.cfg);
-    EXPECT_EQ(p.self, nullptr);
-    EXPECT_NE(p.error.find(c.expect), std::string::npos) << p.error;
+    const hilorl_test::CreateFailure failed = hilorl_test::create_failure<hlr_planner_api>(comp(), c.cfg);
+    EXPECT_NE(failed.status, HLR_OK) << c.cfg;
+    EXPECT_NE(failed.message.find(c.expect), std::string::npos) << failed.message;
   }
   Planner p("{}");
   double x[4] = {0, 1, 0.5, 1.5}, y[2];
-  EXPECT_EQ(api()->forward(p.self, 1, x, 0, 0, y), HLR_ERR_STATE);
-  ASSERT_EQ(api()->bind(p.self, 4, 2, 0), HLR_OK);
-  EXPECT_EQ(api()->backward(p.self, y), HLR_ERR_STATE);
-  EXPECT_EQ(api()->forward(p.self, 1, x, 0, 0, y), HLR_ERR_INVALID_ARGUMENT);
-  EXPECT_NE(p.last().find("preds[0][3]"), std::string::npos) << p.last();
+  EXPECT_EQ(api()->forward(p.self(), 1, x, 0, 0, y), HLR_ERR_STATE);
+  ASSERT_EQ(api()->bind(p.self(), 4, 2, 0), HLR_OK);
+  EXPECT_EQ(api()->backward(p.self(), y), HLR_ERR_STATE);
+  EXPECT_EQ(api()->forward(p.self(), 1, x, 0, 0, y), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(p.last_error().find("preds[0][3]"), std::string::npos) << p.last_error();
   x[3] = NAN;
-  EXPECT_EQ(api()->forward(p.self, 1, x, 1, 0, y), HLR_ERR_NUMERIC);
-  EXPECT_EQ(api()->explain(p.self, 2, nullptr, 0, nullptr, nullptr, 0, nullptr), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(api()->forward(p.self(), 1, x, 1, 0, y), HLR_ERR_NUMERIC);
+  EXPECT_EQ(api()->explain(p.self(), 2, nullptr, 0, nullptr, nullptr, 0, nullptr), HLR_ERR_INVALID_ARGUMENT);
 }
 
 }  // namespace

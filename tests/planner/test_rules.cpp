@@ -13,15 +13,15 @@
 
 namespace {
 
-const hlr_component& comp() { return hilorl_test::loaded_component(RULES_PLUGIN, "planner.rules"); }
-const hlr_planner_api* api() { return static_cast<const hlr_planner_api*>(comp().api); }
+const hilorl::ComponentRecord& comp() { return hilorl_test::component(RULES_PLUGIN, "planner.rules"); }
+const hlr_planner_api* api() { return static_cast<const hlr_planner_api*>(comp().component->api); }
 
 struct Planner : hilorl_test::PlannerHandle {
   explicit Planner(const std::string& cfg) : PlannerHandle(comp(), cfg) {}
   // The option with the largest logit for one input row.
   uint32_t choose(const std::vector<double>& x) const {
     std::vector<double> l(8);
-    EXPECT_EQ(api->forward(self, 1, x.data(), 0, 0, l.data()), HLR_OK) << last();
+    EXPECT_EQ(api_->forward(self_, 1, x.data(), 0, 0, l.data()), HLR_OK) << last_error();
     uint32_t best = 0;
     for (uint32_t o = 1; o < options; ++o)
       if (l[o] > l[best]) best = o;
@@ -38,8 +38,7 @@ const char* kOvertake = R"({"rules": [
 
 TEST(RulesPlanner, FirstMatchingRuleChoosesElseTheDefault) {
   Planner p(kOvertake);
-  ASSERT_NE(p.self, nullptr) << p.error;
-  ASSERT_EQ(api()->bind(p.self, 4, 3, 0), HLR_OK);
+  ASSERT_EQ(api()->bind(p.self(), 4, 3, 0), HLR_OK);
   p.options = 3;
   EXPECT_EQ(p.choose({1, 1, 1, 0}), 1u);  // rule 0 before rule 1
   EXPECT_EQ(p.choose({1, 0, 1, 0}), 2u);
@@ -48,17 +47,17 @@ TEST(RulesPlanner, FirstMatchingRuleChoosesElseTheDefault) {
   EXPECT_EQ(p.choose({0.4, 0.9, 0, 0}), 0u);  // truth is > 0.5
   // The chosen option gets `logit`, the others 0; train and evaluation forwards agree.
   std::vector<double> x = {1, 0, 1, 0, 0, 0, 0, 0}, l(6), lt(6);
-  ASSERT_EQ(api()->forward(p.self, 2, x.data(), 0, 0, l.data()), HLR_OK);
-  ASSERT_EQ(api()->forward(p.self, 2, x.data(), 1, 5, lt.data()), HLR_OK);
+  ASSERT_EQ(api()->forward(p.self(), 2, x.data(), 0, 0, l.data()), HLR_OK);
+  ASSERT_EQ(api()->forward(p.self(), 2, x.data(), 1, 5, lt.data()), HLR_OK);
   EXPECT_EQ(l, (std::vector<double>{0, 0, 7, 7, 0, 0}));
   EXPECT_EQ(l, lt);
-  EXPECT_EQ(api()->backward(p.self, l.data()), HLR_OK);
+  EXPECT_EQ(api()->backward(p.self(), l.data()), HLR_OK);
   EXPECT_EQ(p.params().count, 0u);  // learns nothing
 }
 
 TEST(RulesPlanner, ExplainFormulaHoldsExactlyWhenTheOptionIsChosen) {
   Planner p(kOvertake);
-  ASSERT_EQ(api()->bind(p.self, 4, 3, 0), HLR_OK);
+  ASSERT_EQ(api()->bind(p.self(), 4, 3, 0), HLR_OK);
   p.options = 3;
   for (uint32_t o = 0; o < 3; ++o) {
     const auto [focus, text] = p.explain(o);
@@ -77,18 +76,18 @@ TEST(RulesPlanner, ExplainFormulaHoldsExactlyWhenTheOptionIsChosen) {
   }
   EXPECT_EQ(p.explain(2).first, (std::vector<uint32_t>{0, 1, 2}));  // rule 1 and rule 0's negation
   Planner none(R"({"rules": [{"option": 1, "when": "TRUE"}]})");
-  ASSERT_EQ(api()->bind(none.self, 2, 3, 0), HLR_OK);
+  ASSERT_EQ(api()->bind(none.self(), 2, 3, 0), HLR_OK);
   EXPECT_EQ(none.explain(2).second, "FALSE");  // never chosen
   uint32_t count = 0;
   uint64_t fsize = 0;
-  EXPECT_EQ(api()->explain(none.self, 3, nullptr, 0, &count, nullptr, 0, &fsize), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(api()->explain(none.self(), 3, nullptr, 0, &count, nullptr, 0, &fsize), HLR_ERR_INVALID_ARGUMENT);
 }
 
 TEST(RulesPlanner, ConfigErrorsNameTheRuleAndPosition) {
   const auto error_of = [](const std::string& cfg) {
-    Planner p(cfg);
-    EXPECT_EQ(p.self, nullptr) << cfg;
-    return p.error;
+    const hilorl_test::CreateFailure failed = hilorl_test::create_failure<hlr_planner_api>(comp(), cfg);
+    EXPECT_NE(failed.status, HLR_OK) << cfg;
+    return failed.message;
   };
   std::string e = error_of(R"({"rules": [{"option": 0, "when": "p0"}, {"option": 1, "when": "p1 AND (p2"}]})");
   EXPECT_NE(e.find("planner.rules.rules[1].when"), std::string::npos) << e;
@@ -107,8 +106,7 @@ TEST(RulesPlanner, ConfigErrorsNameTheRuleAndPosition) {
   }() + "\"}]}");
   EXPECT_NE(e.find("nested deeper than 200 levels"), std::string::npos) << e.substr(0, 200);
   Planner deep(R"({"rules": [{"option": 1, "when": ")" + std::string(150, '(') + "NOT p0" + std::string(150, ')') + "\"}]}");
-  ASSERT_NE(deep.self, nullptr) << deep.error;
-  ASSERT_EQ(api()->bind(deep.self, 1, 2, 0), HLR_OK);
+  ASSERT_EQ(api()->bind(deep.self(), 1, 2, 0), HLR_OK);
   deep.options = 2;
   EXPECT_EQ(deep.choose({0}), 1u);
   EXPECT_EQ(deep.choose({1}), 0u);
@@ -125,51 +123,50 @@ TEST(RulesPlanner, ConfigErrorsNameTheRuleAndPosition) {
 
   // Indices are checked at bind, against the real sizes.
   Planner wide(R"({"rules": [{"option": 0, "when": "p0 OR p7"}]})");
-  ASSERT_NE(wide.self, nullptr) << wide.error;
-  EXPECT_EQ(api()->bind(wide.self, 4, 2, 0), HLR_ERR_INVALID_ARGUMENT);
-  EXPECT_NE(wide.last().find("rules[0].when reads p7, but there are 4 input predicates"), std::string::npos) << wide.last();
+  EXPECT_EQ(api()->bind(wide.self(), 4, 2, 0), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(wide.last_error().find("rules[0].when reads p7, but there are 4 input predicates"), std::string::npos) << wide.last_error();
   Planner opt(R"({"rules": [{"option": 2, "when": "p0"}]})");
-  EXPECT_EQ(api()->bind(opt.self, 4, 2, 0), HLR_ERR_INVALID_ARGUMENT);
-  EXPECT_NE(opt.last().find("rules[0].option = 2 is not an option index (2 options)"), std::string::npos) << opt.last();
+  EXPECT_EQ(api()->bind(opt.self(), 4, 2, 0), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(opt.last_error().find("rules[0].option = 2 is not an option index (2 options)"), std::string::npos) << opt.last_error();
   Planner def(R"({"default": 5})");
-  EXPECT_EQ(api()->bind(def.self, 4, 2, 0), HLR_ERR_INVALID_ARGUMENT);
-  EXPECT_NE(def.last().find("planner.rules.default = 5"), std::string::npos) << def.last();
+  EXPECT_EQ(api()->bind(def.self(), 4, 2, 0), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(def.last_error().find("planner.rules.default = 5"), std::string::npos) << def.last_error();
 }
 
 TEST(RulesPlanner, InputsMustBeTruthValues) {
   Planner p(kOvertake);
   std::vector<double> x = {0, 0, 0, 0}, l(3);
-  EXPECT_EQ(api()->forward(p.self, 1, x.data(), 0, 0, l.data()), HLR_ERR_STATE);  // before bind
-  ASSERT_EQ(api()->bind(p.self, 4, 3, 0), HLR_OK);
+  EXPECT_EQ(api()->forward(p.self(), 1, x.data(), 0, 0, l.data()), HLR_ERR_STATE);  // before bind
+  ASSERT_EQ(api()->bind(p.self(), 4, 3, 0), HLR_OK);
   x[2] = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(api()->forward(p.self, 1, x.data(), 0, 0, l.data()), HLR_ERR_NUMERIC);
-  EXPECT_NE(p.last().find("preds[0][2]"), std::string::npos) << p.last();
+  EXPECT_EQ(api()->forward(p.self(), 1, x.data(), 0, 0, l.data()), HLR_ERR_NUMERIC);
+  EXPECT_NE(p.last_error().find("preds[0][2]"), std::string::npos) << p.last_error();
   x[2] = 1.5;
-  EXPECT_EQ(api()->forward(p.self, 1, x.data(), 0, 0, l.data()), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(api()->forward(p.self(), 1, x.data(), 0, 0, l.data()), HLR_ERR_INVALID_ARGUMENT);
 }
 
 TEST(RulesPlanner, SaveLoadRoundTripsAndRejectsDamage) {
   Planner a(kOvertake), b(kOvertake);
-  ASSERT_EQ(api()->bind(a.self, 4, 3, 0), HLR_OK);
+  ASSERT_EQ(api()->bind(a.self(), 4, 3, 0), HLR_OK);
   hlr_planner_schedule st{};
-  ASSERT_EQ(api()->schedule(a.self, HLR_SCHEDULE_RESTART, 0, &st), HLR_OK);
+  ASSERT_EQ(api()->schedule(a.self(), HLR_SCHEDULE_RESTART, 0, &st), HLR_OK);
   EXPECT_EQ(st.restarts, 1u);
   const std::vector<uint8_t> blob = a.save();
-  ASSERT_EQ(api()->load(b.self, blob.data(), blob.size()), HLR_OK) << b.last();  // load binds
+  ASSERT_EQ(api()->load(b.self(), blob.data(), blob.size()), HLR_OK) << b.last_error();  // load binds
   EXPECT_EQ(b.save(), blob);
   b.options = 3;
   EXPECT_EQ(b.choose({1, 0, 1, 0}), 2u);
   for (size_t i = 0; i < blob.size(); ++i) {
     std::vector<uint8_t> bad = blob;
     bad[i] ^= 0x10;
-    EXPECT_EQ(api()->load(b.self, bad.data(), bad.size()), HLR_ERR_CORRUPT) << "byte " << i;
+    EXPECT_EQ(api()->load(b.self(), bad.data(), bad.size()), HLR_ERR_CORRUPT) << "byte " << i;
   }
   for (size_t n = 0; n < blob.size(); ++n)
-    EXPECT_EQ(api()->load(b.self, blob.data(), n), HLR_ERR_CORRUPT) << "length " << n;
+    EXPECT_EQ(api()->load(b.self(), blob.data(), n), HLR_ERR_CORRUPT) << "length " << n;
   Planner c(kOvertake);
-  ASSERT_EQ(api()->bind(c.self, 5, 3, 0), HLR_OK);
-  EXPECT_EQ(api()->load(c.self, blob.data(), blob.size()), HLR_ERR_INVALID_ARGUMENT);
-  EXPECT_NE(c.last().find("saved for 4 inputs and 3 options, bound to 5 and 3"), std::string::npos) << c.last();
+  ASSERT_EQ(api()->bind(c.self(), 5, 3, 0), HLR_OK);
+  EXPECT_EQ(api()->load(c.self(), blob.data(), blob.size()), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(c.last_error().find("saved for 4 inputs and 3 options, bound to 5 and 3"), std::string::npos) << c.last_error();
 }
 
 }  // namespace

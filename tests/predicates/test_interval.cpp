@@ -6,12 +6,12 @@
 #include <string>
 #include <vector>
 
-#include "load_plugin.hpp"
+#include "../common/plugin_component.hpp"
 
 namespace {
 
-const hlr_component& comp() { return hilorl_test::loaded_component(PREDICATES_PLUGIN, "predicates.interval"); }
-const hlr_predicates_api* api() { return static_cast<const hlr_predicates_api*>(comp().api); }
+const hilorl::ComponentRecord& comp() { return hilorl_test::component(PREDICATES_PLUGIN, "predicates.interval"); }
+const hlr_predicates_api* api() { return static_cast<const hlr_predicates_api*>(comp().component->api); }
 
 // A highway-like observation space.
 const std::vector<std::string> kNames = {"x_ego", "x_ahead", "v_ego", "v_ahead", "lane", "e_ahead", "x_behind"};
@@ -26,25 +26,18 @@ struct Space {
   }
 };
 
-struct Gen {
-  void* self = nullptr;
-  std::string error;
-  explicit Gen(const std::string& cfg) { self = hilorl_test::create(comp(), cfg, &error); }
-  ~Gen() {
-    if (self) api()->destroy(self);
-  }
-  // Bind to the test space; returns the status, the message in `error`.
+struct Gen : hilorl_test::Instance<hlr_predicates_api> {
+  explicit Gen(const std::string& cfg) : Instance(comp(), cfg) {}
+  // Bind to the test space; returns the status, the message in last_error().
   hlr_status bind() {
     Space s;
-    hlr_status st = api()->bind(self, &s.box);
-    if (st != HLR_OK) error = api()->last_error(self);
-    return st;
+    return api_->bind(self_, &s.box);
   }
   std::vector<double> eval(const std::vector<double>& obs) {
-    uint32_t n = api()->count(self);
+    uint32_t n = api_->count(self_);
     uint32_t batch = static_cast<uint32_t>(obs.size() / kNames.size());
     std::vector<double> out(static_cast<size_t>(batch) * n, -1);
-    EXPECT_EQ(api()->evaluate(self, batch, obs.data(), out.data()), HLR_OK);
+    EXPECT_EQ(api_->evaluate(self_, batch, obs.data(), out.data()), HLR_OK);
     return out;
   }
 };
@@ -60,15 +53,13 @@ const char* kHighway = R"({"predicates": [
 ]})";
 
 TEST(PredicatesInterval, DefaultsAndCount) {
-  EXPECT_STREQ(comp().default_config_json, R"({"predicates": []})");
+  EXPECT_STREQ(comp().component->default_config_json, R"({"predicates": []})");
   Gen g("{}");
-  ASSERT_NE(g.self, nullptr) << g.error;
   ASSERT_EQ(g.bind(), HLR_OK);
-  EXPECT_EQ(api()->count(g.self), 0u);
+  EXPECT_EQ(api()->count(g.self()), 0u);
   Gen h(kHighway);
-  ASSERT_NE(h.self, nullptr) << h.error;
-  ASSERT_EQ(h.bind(), HLR_OK) << h.error;
-  EXPECT_EQ(api()->count(h.self), 5u + 1 + 3 + 1 + 1 + 2 + 1);
+  ASSERT_EQ(h.bind(), HLR_OK) << h.last_error();
+  EXPECT_EQ(api()->count(h.self()), 5u + 1 + 3 + 1 + 1 + 2 + 1);
 }
 
 TEST(PredicatesInterval, DescribeReadsLikeTheTables) {
@@ -76,29 +67,29 @@ TEST(PredicatesInterval, DescribeReadsLikeTheTables) {
   ASSERT_EQ(g.bind(), HLR_OK);
   hlr_predicate_info info{};
   info.struct_size = sizeof(info);
-  ASSERT_EQ(api()->describe(g.self, 3, &info), HLR_OK);
+  ASSERT_EQ(api()->describe(g.self(), 3, &info), HLR_OK);
   EXPECT_STREQ(info.text, "|x_ahead - x_ego| in [5, 10)");
   EXPECT_STREQ(info.id, "dx_ahead[5,10)");
   ASSERT_EQ(info.source_count, 2u);
   EXPECT_EQ(info.sources[0], 1u);
   EXPECT_EQ(info.sources[1], 0u);
-  ASSERT_EQ(api()->describe(g.self, 4, &info), HLR_OK);
+  ASSERT_EQ(api()->describe(g.self(), 4, &info), HLR_OK);
   EXPECT_STREQ(info.text, "|x_ahead - x_ego| in [10, inf)");
-  ASSERT_EQ(api()->describe(g.self, 5, &info), HLR_OK);
+  ASSERT_EQ(api()->describe(g.self(), 5, &info), HLR_OK);
   EXPECT_STREQ(info.text, "e_ahead == 1");
   EXPECT_STREQ(info.id, "ahead_exists");
-  ASSERT_EQ(api()->describe(g.self, 6, &info), HLR_OK);
+  ASSERT_EQ(api()->describe(g.self(), 6, &info), HLR_OK);
   EXPECT_STREQ(info.text, "v_ego - v_ahead in [-inf, -0.1)");
   EXPECT_STREQ(info.id, "diff(v_ego,v_ahead)[-inf,-0.1)");
-  ASSERT_EQ(api()->describe(g.self, 9, &info), HLR_OK);
+  ASSERT_EQ(api()->describe(g.self(), 9, &info), HLR_OK);
   EXPECT_STREQ(info.text, "x_ego + v_ego - x_behind in [0, 3)");
-  ASSERT_EQ(api()->describe(g.self, 10, &info), HLR_OK);
+  ASSERT_EQ(api()->describe(g.self(), 10, &info), HLR_OK);
   EXPECT_STREQ(info.text, "x_ego + v_ego + x_behind in [0, 3)");
-  ASSERT_EQ(api()->describe(g.self, 13, &info), HLR_OK);
+  ASSERT_EQ(api()->describe(g.self(), 13, &info), HLR_OK);
   EXPECT_STREQ(info.text, "|lane| in [0.5, 1.5)");
   EXPECT_STREQ(info.id, "absx(lane)[0.5,1.5)");
-  EXPECT_NE(api()->describe(g.self, 14, &info), HLR_OK);
-  EXPECT_NE(std::string(api()->last_error(g.self)).find("out of range"), std::string::npos);
+  EXPECT_NE(api()->describe(g.self(), 14, &info), HLR_OK);
+  EXPECT_NE(std::string(api()->last_error(g.self())).find("out of range"), std::string::npos);
 }
 
 TEST(PredicatesInterval, KnownValuesAndBoundaries) {
@@ -137,7 +128,7 @@ TEST(PredicatesInterval, BatchEqualsPerSample) {
     batch.push_back(static_cast<double>(s >> 40) / (1u << 24) * 24 - 12);
   }
   std::vector<double> all = g.eval(batch);
-  const size_t n = api()->count(g.self);
+  const size_t n = api()->count(g.self());
   for (size_t b = 0; b < 64; ++b) {
     std::vector<double> one(batch.begin() + b * 7, batch.begin() + (b + 1) * 7);
     std::vector<double> y = g.eval(one);
@@ -182,10 +173,9 @@ TEST(PredicatesInterval, CreateErrorsNameTheCulprit) {
       {R"({"predicate": []})", {"unknown config key", "did you mean 'predicates'", nullptr}},
   };
   for (const auto& c : cases) {
-    std::string err;
-    void* self = hilorl_test::create(comp(), c.config, &err);
-    EXPECT_EQ(self, nullptr) << c.config;
-    if (self) api()->destroy(self);
+    const hilorl_test::CreateFailure failed = hilorl_test::create_failure<hlr_predicates_api>(comp(), c.config);
+    EXPECT_NE(failed.status, HLR_OK) << c.config;
+    const std::string& err = failed.message;
     for (const char* e : c.expect) {
       if (!e) continue;
       EXPECT_NE(err.find(e), std::string::npos) << "message '" << err << "' lacks '" << e << "'";
@@ -207,10 +197,9 @@ TEST(PredicatesInterval, BindErrorsNameTheCulprit) {
   };
   for (const auto& c : cases) {
     Gen g(c.config);
-    ASSERT_NE(g.self, nullptr) << g.error;
     EXPECT_EQ(g.bind(), HLR_ERR_INVALID_ARGUMENT);
     for (const char* e : c.expect)
-      EXPECT_NE(g.error.find(e), std::string::npos) << "message '" << g.error << "' lacks '" << e << "'";
+      EXPECT_NE(g.last_error().find(e), std::string::npos) << "message '" << g.last_error() << "' lacks '" << e << "'";
   }
 }
 
