@@ -206,4 +206,4 @@ const hlr_component kComponents[] = {sdk::env_component<HighwayEnv>(
 
 }  // namespace
 
-HLR_SDK_PLUGIN("hilorl_highway", "0.1.0", kComponents)
+HLR_SDK_PLUGIN("hilorl-highway", "0.1.0", kComponents)
