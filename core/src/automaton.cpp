@@ -274,14 +274,6 @@ SynthesisResult synthesise(Hierarchy& h, const SynthesisParams& p) {
   return r;
 }
 
-SynthesisResult synthesise(Hierarchy& h, uint32_t traces, uint32_t volley, uint64_t seed) {
-  SynthesisParams p;
-  p.traces = traces;
-  p.volley.volley = volley;
-  p.seed = seed;
-  return synthesise(h, p);
-}
-
 ReplayResult replay(Hierarchy& h, const Automaton& a, uint32_t episodes, const VolleyParams& vp, uint64_t seed) {
   if (a.options != h.option_names()) throw Error("replay: the automaton's options are not the run's");
   require_at_least(episodes, 1, "automaton replay episodes");

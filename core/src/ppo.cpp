@@ -5,8 +5,6 @@
 #include <cmath>
 #include <numeric>
 
-#include "hilorl/core/error.hpp"
-
 namespace hilorl {
 
 PpoParams PpoParams::from(const nlohmann::json& j) {
@@ -19,10 +17,7 @@ PpoParams PpoParams::from(const nlohmann::json& j) {
   p.value_coef = j["value_coef"];
   p.epochs = j["epochs"];
   p.minibatch = j["minibatch"];
-  const std::string ratio = j["ratio"];
-  if (ratio != "common_noise" && ratio != "collected")
-    throw Error("config key 'ppo.ratio': expected \"common_noise\" or \"collected\", got \"" + ratio + "\"");
-  p.common_noise = ratio == "common_noise";
+  p.common_noise = j["ratio"] == "common_noise";
   return p;
 }
 

@@ -418,15 +418,7 @@ void Trainer::train_planner(bool joint) {
   const uint32_t per_run = sc["epochs"], episodes = sc["episodes"], restarts = sc["select"]["restarts"];
   const uint32_t epochs = per_run * restarts;
   const PpoParams ppo = PpoParams::from(cfg["ppo"]);
-  VolleyParams vp = VolleyParams::from(cfg);
-  if (joint) {
-    vp.alpha = sc["alpha"];
-    vp.explore = sc["explore"];
-    const std::string reward = sc["option_reward"];
-    if (reward != "env" && reward != "skill+env")
-      throw Error("config key 'joint.option_reward' must be \"env\" (Eq. 4 as written) or \"skill+env\", got \"" + reward + "\"");
-    vp.skill_reward = reward == "skill+env";
-  }
+  const VolleyParams vp = VolleyParams::from(cfg);
   // Frozen (joint.train_planner false): only the options learn, as when fine-tuning them to a
   // changed environment under a trained planner (the paper's section 4.5).
   const bool update_planner = !joint || sc["train_planner"].get<bool>();

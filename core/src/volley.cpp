@@ -22,10 +22,12 @@ void mask_unavailable(double* logits, const uint32_t* available, uint32_t n) {
 }
 
 VolleyParams VolleyParams::from(const nlohmann::json& cfg) {
-  VolleyParams p;
-  p.volley = cfg["volley"];
-  p.ends_at_done = cfg["volley_ends_at_done"];
-  return p;
+  const nlohmann::json& joint = cfg["joint"];
+  return VolleyParams{.volley = cfg["volley"],
+                      .ends_at_done = cfg["volley_ends_at_done"],
+                      .alpha = joint["alpha"],
+                      .explore = joint["explore"],
+                      .skill_reward = joint["option_reward"] == "skill+env"};
 }
 
 namespace {

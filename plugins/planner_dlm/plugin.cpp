@@ -2,25 +2,27 @@
 // temperature / noise / dropout schedule, input checks, explain and save / load. The model and
 // its backward pass are in dlm_model.cpp, the extraction in explain.cpp.
 //
-// Config (every key with its default):
-//   depth 3             logic layers D. The paper uses 7 for highway and 3 for Fetch: highway
+// Config (every key; the defaults are kDefaults below):
+//   depth               logic layers D. The paper uses 7 for highway and 3 for Fetch: highway
 //                       runs set {"depth": 7}.
-//   width 32            predicates K per layer, a multiple of 4 (AND, OR, AND-NOT, OR-NOT).
-//   breadth 3           the paper's DLM breadth B: computing units for arities 0 .. B-1. Over
+//   width               predicates K per layer, a multiple of 4 (AND, OR, AND-NOT, OR-NOT).
+//   breadth             the paper's DLM breadth B: computing units for arities 0 .. B-1. Over
 //                       nullary (propositional) inputs there are no objects, so units of arity
 //                       >= 1 have no groundings and only the arity-0 unit computes; the key is
 //                       accepted (1 .. 3) so the paper's settings load, and changes nothing.
-//   residual false      concatenate each layer's input to its output.
-//   temperature 1.0     softmax temperature tau at the start of the schedule.
-//   noise 0.1           Gumbel scale sigma at the start.
-//   dropout 0.001       dropout probability on the selection weights at the start.
-//   temperature_decay 0.995, noise_decay 0.98, dropout_decay 0.98
+//   residual            concatenate each layer's input to its output.
+//   temperature         softmax temperature tau at the start of the schedule.
+//   noise               Gumbel scale sigma at the start.
+//   dropout             dropout probability on the selection weights at the start.
+//   temperature_decay, noise_decay, dropout_decay
 //                       per-epoch factors once an epoch has succeeded.
-//   temperature_min 0.45  tau at or below it: the run is treated as failed, the schedule restarts.
-//   eval "hard"         evaluation model: "hard" (argmax circuit) or "soft" (softmax(theta/tau),
+//   temperature_min     the schedule's floor for tau.
+//   restart_at_min      true: tau at or below temperature_min means the run failed, and the
+//                       schedule restarts; false: tau holds at the floor.
+//   eval                evaluation model: "hard" (argmax circuit) or "soft" (softmax(theta/tau),
 //                       no noise).
-//   explain_max_channels 12  head inputs explain() may combine (2^n truth table).
-//   noise_cache_mb 32   keep a training forward's noise factors for backward up to this size
+//   explain_max_channels  head inputs explain() may combine (2^n truth table).
+//   noise_cache_mb      keep a training forward's noise factors for backward up to this size
 //                       (4 bytes per theta entry per sample: 19 MB at batch 256, C = 88, D = 7);
 //                       above it backward regenerates them, which is faster than streaming a
 //                       cache that no longer fits in the last-level cache.

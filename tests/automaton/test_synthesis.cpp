@@ -35,7 +35,9 @@ void check_task_automaton(const std::vector<std::string>& sets,
   Trainer t(reg, o);
   t.run();
   Hierarchy& h = t.hierarchy();
-  SynthesisResult s = synthesise(h, 300, o.config["volley"], 777);
+  SynthesisParams p = synthesis_params(o.config, 300);
+  p.seed = 777;
+  SynthesisResult s = synthesise(h, p);
   EXPECT_GE(s.successes, 270u);
 
   // The known automaton over the options (go_to_a = 0, go_to_b = 1).

@@ -1,6 +1,7 @@
 include(GoogleTest)
-add_executable(test_config_parse test_config_parse.cpp)
+add_executable(test_config_parse test_config_parse.cpp test_config_reference.cpp)
 target_link_libraries(test_config_parse PRIVATE hilorl::core GTest::gtest_main)
+target_compile_definitions(test_config_parse PRIVATE HILORL_CONFIG_REFERENCE="${CMAKE_SOURCE_DIR}/docs/config.md")
 gtest_discover_tests(test_config_parse)
 
 # The command line reports an empty or NUL-damaged config file by name.

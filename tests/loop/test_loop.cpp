@@ -690,8 +690,7 @@ TEST(Loop, DecisionsAreTakenAmongTheAvailableOptions) {
   EXPECT_GE(r.metrics.at("success").mean, 0.95);
   Hierarchy& h = t.hierarchy();
   ASSERT_TRUE(h.master().env->has_initiation());
-  VolleyParams p;
-  p.volley = o.config["volley"];
+  const VolleyParams p = VolleyParams::from(o.config);
   uint32_t before_a = 0, after_a = 0;
   for (VolleyMode mode : {VolleyMode::collect, VolleyMode::evaluate}) {
     for (const Episode& ep : run_volley_episodes(h, 500, 20, mode, p)) {
@@ -740,7 +739,7 @@ TEST(Loop, PpoRatioIsOneBeforeTheFirstUpdate) {
       EXPECT_GT(std::abs(s.approx_kl), 1e-6) << "the stored log-probabilities were drawn under other noise";
     }
   }
-  EXPECT_THROW(PpoParams::from(resolve_run_config("env.waypoints", "", {"ppo.ratio=fresh"})["ppo"]), Error);
+  EXPECT_THROW(resolve_run_config("env.waypoints", "", {"ppo.ratio=fresh"}), Error);  // before any work
 }
 
 // An option's termination: with volley_ends_at_done the planner decides again in the step after

@@ -214,8 +214,7 @@ TEST(Report, FramesSpreadOverOneEvaluationEpisode) {
   o.config = resolve_run_config("env.waypoints", "", {"seed=0"});
   o.out_dir = temp_dir("frames");
   Trainer t(reg, o);
-  VolleyParams vp;
-  vp.volley = o.config["volley"];
+  const VolleyParams vp = VolleyParams::from(o.config);
   const uint64_t seed = Rng::derive(0, 999);
   auto frames = render_episode_frames(t.hierarchy(), vp, seed, 6);
   ASSERT_EQ(frames.size(), 6u);

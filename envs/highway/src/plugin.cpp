@@ -1,7 +1,11 @@
 // env.highway: the thin ABI wrapper around highway::Sim. Parses and validates the JSON config
-// (every key is in kDefaults with its default), maps errors to ABI status codes.
+// (every key is in kKeys, its default highway::Config's), maps errors to ABI status codes.
 #include <cmath>
+#include <initializer_list>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "highway_sim.hpp"
@@ -10,46 +14,8 @@
 namespace {
 
 using namespace hilorl;
-
-// Defaults: highway-env's values (HighwayEnv 1.12, highway-v0) except where README.md says why.
-const char* const kDefaults = R"({
-  "scenario": "highway",
-  "observation": "relational",
-  "lanes_count": 4,
-  "vehicles_count": 50,
-  "vehicles_density": 1.0,
-  "simulation_frequency": 15,
-  "policy_frequency": 5,
-  "duration": 20,
-  "ego_spacing": 2,
-  "initial_lane_id": null,
-  "ego_initial_speed": 25,
-  "collision_reward": -1,
-  "right_lane_reward": 0.1,
-  "high_speed_reward": 0.4,
-  "reward_speed_range": [20, 30],
-  "normalize_reward": true,
-  "offroad_terminal": true,
-  "other_vehicles_check_collisions": true,
-  "acceleration_range": [-5, 5],
-  "steering_range": [-0.7853981633974483, 0.7853981633974483],
-  "steering_mode": "angle",
-  "lateral_speed_max": 4,
-  "ego_speed_range": [0, 40],
-  "lane_width": 4,
-  "road_length": 10000,
-  "speed_limit": 30,
-  "perception_distance": 200,
-  "merge_safe_braking": 2,
-  "accelerate_headway": 1.5,
-  "accelerate_holds_lane": false,
-  "accelerate_crash_reward": -10,
-  "overtake_distance_range": [30, 50],
-  "overtake_speed_range": [15, 20],
-  "success_reward": 1.0,
-  "terminate_on_success": true,
-  "collision_culling": "sweep"
-})";
+// The default config keeps the keys in kKeys' order.
+using json = nlohmann::ordered_json;
 
 const char* const kId = "env.highway";
 
@@ -57,7 +23,26 @@ const char* const kId = "env.highway";
   throw sdk::Error(HLR_ERR_INVALID_ARGUMENT, std::string(kId) + "." + key + ": " + msg);
 }
 
-void range2(const sdk::Config& c, const char* key, double out[2]) {
+// Reading one config value into a field of highway::Config, by the field's type.
+void read_into(const sdk::Config& c, const char* key, double& out) {
+  const auto& j = c.at(key);
+  if (!j.is_number()) bad(key, "must be a number, got " + std::string(j.type_name()));
+  out = j.get<double>();
+}
+void read_into(const sdk::Config& c, const char* key, int32_t& out) {
+  const auto& j = c.at(key);
+  if (!j.is_number_integer() && !(j.is_number_float() && std::floor(j.get<double>()) == j.get<double>()))
+    bad(key, "must be an integer, got " + j.dump());
+  const double d = j.get<double>();
+  if (d < -2147483648.0 || d > 2147483647.0) bad(key, "out of range");
+  out = static_cast<int32_t>(d);
+}
+void read_into(const sdk::Config& c, const char* key, bool& out) {
+  const auto& j = c.at(key);
+  if (!j.is_boolean()) bad(key, "must be true or false, got " + j.dump());
+  out = j.get<bool>();
+}
+void read_into(const sdk::Config& c, const char* key, double (&out)[2]) {
   const auto& j = c.at(key);
   if (!j.is_array() || j.size() != 2 || !j[0].is_number() || !j[1].is_number())
     bad(key, "must be an array of two numbers [low, high]");
@@ -65,70 +50,127 @@ void range2(const sdk::Config& c, const char* key, double out[2]) {
   out[1] = j[1].get<double>();
 }
 
-double number(const sdk::Config& c, const char* key) {
-  const auto& j = c.at(key);
-  if (!j.is_number()) bad(key, "must be a number, got " + std::string(j.type_name()));
-  return j.get<double>();
+// The names of the choice keys' values.
+template <class E>
+using Names = std::initializer_list<std::pair<const char*, E>>;
+const Names<highway::Scenario>& names_of(highway::Scenario) {
+  static const Names<highway::Scenario> n = {{"highway", highway::Scenario::Highway}, {"overtake", highway::Scenario::Overtake}};
+  return n;
+}
+const Names<highway::ObsKind>& names_of(highway::ObsKind) {
+  static const Names<highway::ObsKind> n = {{"relational", highway::ObsKind::Relational}, {"kinematics", highway::ObsKind::Kinematics}};
+  return n;
+}
+const Names<highway::SteeringMode>& names_of(highway::SteeringMode) {
+  static const Names<highway::SteeringMode> n = {{"angle", highway::SteeringMode::Angle},
+                                                 {"lateral_speed", highway::SteeringMode::LateralSpeed}};
+  return n;
+}
+const Names<highway::Culling>& names_of(highway::Culling) {
+  static const Names<highway::Culling> n = {
+      {"sweep", highway::Culling::Sweep}, {"fcl_broadphase", highway::Culling::FclBroadphase}, {"all_pairs", highway::Culling::AllPairs}};
+  return n;
+}
+template <class E>
+  requires std::is_enum_v<E>
+void read_into(const sdk::Config& c, const char* key, E& out) {
+  out = c.choice<E>(key, names_of(E{}));
 }
 
-int32_t integer(const sdk::Config& c, const char* key) {
-  const auto& j = c.at(key);
-  if (!j.is_number_integer() && !(j.is_number_float() && std::floor(j.get<double>()) == j.get<double>()))
-    bad(key, "must be an integer, got " + j.dump());
-  const double d = j.get<double>();
-  if (d < -2147483648.0 || d > 2147483647.0) bad(key, "out of range");
-  return static_cast<int32_t>(d);
+// A field's value as the plugin's default config shows it.
+json default_json(double v) { return v; }
+json default_json(int32_t v) { return v; }
+json default_json(bool v) { return v; }
+json default_json(const double (&v)[2]) { return json::array({v[0], v[1]}); }
+template <class E>
+  requires std::is_enum_v<E>
+json default_json(E v) {
+  for (const auto& [name, value] : names_of(v))
+    if (value == v) return name;
+  throw std::logic_error("a default without a name");
 }
 
-bool boolean(const sdk::Config& c, const char* key) {
-  const auto& j = c.at(key);
-  if (!j.is_boolean()) bad(key, "must be true or false, got " + j.dump());
-  return j.get<bool>();
+// One config key: how it is read into highway::Config and how its default is written out.
+struct Key {
+  const char* name;
+  void (*read)(const sdk::Config&, const char* key, highway::Config&);
+  json (*default_value)(const highway::Config&);
+};
+
+template <auto Field>
+constexpr Key key(const char* name) {
+  return {name, [](const sdk::Config& c, const char* k, highway::Config& h) { read_into(c, k, h.*Field); },
+          [](const highway::Config& h) { return default_json(h.*Field); }};
+}
+// Every field of highway::Config is the config key of the same name.
+#define HIGHWAY_KEY(field) key<&highway::Config::field>(#field)
+
+// initial_lane_id: null (a random lane, -1 in highway::Config) or a lane index.
+void read_initial_lane(const sdk::Config& c, const char* key, highway::Config& h) {
+  h.initial_lane_id = -1;
+  if (c.at(key).is_null()) return;
+  read_into(c, key, h.initial_lane_id);
+  if (h.initial_lane_id < 0) bad(key, "must be null or >= 0");
+}
+json default_initial_lane(const highway::Config& h) { return h.initial_lane_id < 0 ? json() : json(h.initial_lane_id); }
+
+// Every key, in the order they are read (the first bad one is the error). The defaults are
+// highway::Config's: highway-env's values (HighwayEnv 1.12, highway-v0) except where README.md
+// says why.
+const Key kKeys[] = {
+    HIGHWAY_KEY(scenario),
+    HIGHWAY_KEY(observation),
+    HIGHWAY_KEY(lanes_count),
+    HIGHWAY_KEY(vehicles_count),
+    HIGHWAY_KEY(vehicles_density),
+    HIGHWAY_KEY(simulation_frequency),
+    HIGHWAY_KEY(policy_frequency),
+    HIGHWAY_KEY(duration),
+    HIGHWAY_KEY(ego_spacing),
+    {"initial_lane_id", &read_initial_lane, &default_initial_lane},
+    HIGHWAY_KEY(ego_initial_speed),
+    HIGHWAY_KEY(collision_reward),
+    HIGHWAY_KEY(right_lane_reward),
+    HIGHWAY_KEY(high_speed_reward),
+    HIGHWAY_KEY(reward_speed_range),
+    HIGHWAY_KEY(normalize_reward),
+    HIGHWAY_KEY(offroad_terminal),
+    HIGHWAY_KEY(other_vehicles_check_collisions),
+    HIGHWAY_KEY(acceleration_range),
+    HIGHWAY_KEY(steering_range),
+    HIGHWAY_KEY(steering_mode),
+    HIGHWAY_KEY(lateral_speed_max),
+    HIGHWAY_KEY(ego_speed_range),
+    HIGHWAY_KEY(lane_width),
+    HIGHWAY_KEY(road_length),
+    HIGHWAY_KEY(speed_limit),
+    HIGHWAY_KEY(perception_distance),
+    HIGHWAY_KEY(merge_safe_braking),
+    HIGHWAY_KEY(accelerate_headway),
+    HIGHWAY_KEY(accelerate_holds_lane),
+    HIGHWAY_KEY(accelerate_crash_reward),
+    HIGHWAY_KEY(overtake_distance_range),
+    HIGHWAY_KEY(overtake_speed_range),
+    HIGHWAY_KEY(success_reward),
+    HIGHWAY_KEY(terminate_on_success),
+    HIGHWAY_KEY(collision_culling),
+};
+#undef HIGHWAY_KEY
+
+// The component's default config: every key with highway::Config's default.
+const char* defaults_json() {
+  static const std::string text = [] {
+    const highway::Config d;
+    json j = json::object();
+    for (const Key& k : kKeys) j[k.name] = k.default_value(d);
+    return j.dump(2);
+  }();
+  return text.c_str();
 }
 
 highway::Config parse(const sdk::Config& c) {
   highway::Config h;
-  using highway::Scenario, highway::ObsKind, highway::SteeringMode, highway::Culling;
-  h.scenario = c.choice<Scenario>("scenario", {{"highway", Scenario::Highway}, {"overtake", Scenario::Overtake}});
-  h.observation = c.choice<ObsKind>("observation", {{"relational", ObsKind::Relational}, {"kinematics", ObsKind::Kinematics}});
-  h.lanes_count = integer(c, "lanes_count");
-  h.vehicles_count = integer(c, "vehicles_count");
-  h.vehicles_density = number(c, "vehicles_density");
-  h.simulation_frequency = number(c, "simulation_frequency");
-  h.policy_frequency = number(c, "policy_frequency");
-  h.duration = number(c, "duration");
-  h.ego_spacing = number(c, "ego_spacing");
-  h.initial_lane_id = c.at("initial_lane_id").is_null() ? -1 : integer(c, "initial_lane_id");
-  if (!c.at("initial_lane_id").is_null() && h.initial_lane_id < 0) bad("initial_lane_id", "must be null or >= 0");
-  h.ego_initial_speed = number(c, "ego_initial_speed");
-  h.collision_reward = number(c, "collision_reward");
-  h.right_lane_reward = number(c, "right_lane_reward");
-  h.high_speed_reward = number(c, "high_speed_reward");
-  range2(c, "reward_speed_range", h.reward_speed_range);
-  h.normalize_reward = boolean(c, "normalize_reward");
-  h.offroad_terminal = boolean(c, "offroad_terminal");
-  h.other_vehicles_check_collisions = boolean(c, "other_vehicles_check_collisions");
-  range2(c, "acceleration_range", h.acceleration_range);
-  range2(c, "steering_range", h.steering_range);
-  h.steering_mode =
-      c.choice<SteeringMode>("steering_mode", {{"angle", SteeringMode::Angle}, {"lateral_speed", SteeringMode::LateralSpeed}});
-  h.lateral_speed_max = number(c, "lateral_speed_max");
-  range2(c, "ego_speed_range", h.ego_speed_range);
-  h.lane_width = number(c, "lane_width");
-  h.road_length = number(c, "road_length");
-  h.speed_limit = number(c, "speed_limit");
-  h.perception_distance = number(c, "perception_distance");
-  h.merge_safe_braking = number(c, "merge_safe_braking");
-  h.accelerate_headway = number(c, "accelerate_headway");
-  h.accelerate_holds_lane = boolean(c, "accelerate_holds_lane");
-  h.accelerate_crash_reward = number(c, "accelerate_crash_reward");
-  range2(c, "overtake_distance_range", h.overtake_distance_range);
-  range2(c, "overtake_speed_range", h.overtake_speed_range);
-  h.success_reward = number(c, "success_reward");
-  h.terminate_on_success = boolean(c, "terminate_on_success");
-  h.collision_culling = c.choice<Culling>(
-      "collision_culling",
-      {{"sweep", Culling::Sweep}, {"fcl_broadphase", Culling::FclBroadphase}, {"all_pairs", Culling::AllPairs}});
+  for (const Key& k : kKeys) k.read(c, k.name, h);
   try {
     h.validate();
   } catch (const highway::ConfigError& e) {
@@ -202,7 +244,7 @@ class HighwayEnv : public sdk::Env {
 
 const hlr_component kComponents[] = {sdk::env_component<HighwayEnv>(
     kId, "Highway driving among IDM / MOBIL traffic with a continuous kinematic-bicycle ego (HiLoRL section 4.1).",
-    kDefaults)};
+    defaults_json())};
 
 }  // namespace
 

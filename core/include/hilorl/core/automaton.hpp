@@ -117,7 +117,7 @@ class AutomatonController {
 
 struct SynthesisParams {
   uint32_t traces = 2000;
-  VolleyParams volley;  // the run's volleys (length, termination), as in evaluation
+  VolleyParams volley{};  // the run's volleys (length, termination), as in evaluation
   uint64_t seed = 0;
   DecisionListParams lists;  // `preferred` is filled with the focused predicates
 };
@@ -133,7 +133,6 @@ struct SynthesisResult {
 
 // Run `traces` seeded episodes with deterministic decisions and build the automata.
 SynthesisResult synthesise(Hierarchy& h, const SynthesisParams& p);
-SynthesisResult synthesise(Hierarchy& h, uint32_t traces, uint32_t volley, uint64_t seed);
 
 struct ReplayResult {
   uint32_t episodes = 0;

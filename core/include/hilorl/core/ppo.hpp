@@ -11,13 +11,15 @@
 
 namespace hilorl {
 
+// The run config's "ppo" section, typed: made by from() from a resolved run config, whose checks
+// have run and whose defaults (run_defaults()) are the only ones.
 struct PpoParams {
-  double clip = 0.2, value_clip = 0.2, gamma = 0.99, lambda = 0.9, entropy = 0.01, value_coef = 0.5;
-  uint32_t epochs = 4, minibatch = 64;
-  // The ratio's old log-probability: under the update's own noise and the parameters the
-  // episodes were collected with ("common_noise"), or as stored at collection ("collected",
+  double clip, value_clip, gamma, lambda, entropy, value_coef;
+  uint32_t epochs, minibatch;
+  // "ratio", the ratio's old log-probability: under the update's own noise and the parameters
+  // the episodes were collected with ("common_noise"), or as stored at collection ("collected",
   // under other noise, so the ratio is not 1 before any update).
-  bool common_noise = true;
+  bool common_noise;
   static PpoParams from(const nlohmann::json& ppo);
 };
 

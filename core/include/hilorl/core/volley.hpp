@@ -46,15 +46,17 @@ struct VolleyHooks {
   std::function<uint32_t(const double* preds, const uint32_t* available, uint32_t choice)> decide;
 };
 
+// The volleys of a run, typed: made from a resolved run config by from(), whose checks have run
+// and whose defaults (run_defaults()) are the only ones.
 struct VolleyParams {
-  uint32_t volley = 4;
-  double alpha = 0.1;  // surrogate bonus
-  bool explore = true; // joint mode: options explore
-  bool skill_reward = true;  // joint mode: add the option's shaped skill reward to R
-  // The option's termination condition: the volley also ends when the option's skill reports
-  // done (the environment's skill_status), so the planner decides again at once.
-  bool ends_at_done = false;
-  // The run config's "volley" and "volley_ends_at_done" (the rest at their defaults).
+  uint32_t volley;  // "volley": environment steps per decision
+  // "volley_ends_at_done", the option's termination condition: the volley also ends when the
+  // option's skill reports done (the environment's skill_status), so the planner decides again.
+  bool ends_at_done;
+  // Joint mode only (the "joint" section):
+  double alpha;       // "alpha": the surrogate bonus of Eq. 4
+  bool explore;       // "explore": the options explore
+  bool skill_reward;  // "option_reward" "skill+env": the option's shaped skill reward is added to R
   static VolleyParams from(const nlohmann::json& run_config);
 };
 
