@@ -15,6 +15,7 @@
 
 #include "cli.hpp"
 #include "hilorl/core/rng.hpp"
+#include "hilorl/core/seed_streams.hpp"
 #include "hilorl/core/run_config.hpp"
 
 namespace hilorl::cli {
@@ -97,7 +98,7 @@ void add_chain(CLI::App& app, Context& ctx) {
       const OptionPolicy op = option_policy(ref_cfg, names, k);
       ref.push_back(std::make_unique<Policy>(ctx.registry().get(op.id, HLR_KIND_POLICY), op.config.dump(),
                                              ctx.registry().host(), spec.observation, spec.action,
-                                             Rng::derive(ref_cfg["seed"].get<uint64_t>(), 100 + k)));
+                                             Rng::derive(ref_cfg["seed"].get<uint64_t>(), stream::kOptions + k)));
     }
     const int sm = h.success_metric();
     std::vector<double> obs(h.obs_dim()), metrics(h.metric_names().size());

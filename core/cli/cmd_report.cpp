@@ -5,6 +5,7 @@
 #include "cli.hpp"
 #include "hilorl/core/report.hpp"
 #include "hilorl/core/rng.hpp"
+#include "hilorl/core/seed_streams.hpp"
 #include "hilorl/core/volley.hpp"
 
 namespace hilorl::cli {
@@ -19,7 +20,7 @@ std::string write_run_report(Trainer* t, const std::string& run_dir, uint32_t fr
     try {
       const VolleyParams vp = VolleyParams::from(t->config());
       // The first evaluation episode (Trainer::evaluate seeds its episodes the same way).
-      in.frames = render_episode_frames(t->hierarchy(), vp, Rng::derive(t->config()["seed"], 999), frames);
+      in.frames = render_episode_frames(t->hierarchy(), vp, Rng::derive(t->config()["seed"], stream::kEvaluation), frames);
       if (in.frames.empty())
         in.frames_note = "No frames: " + t->config()["env"]["id"].get<std::string>() + " cannot render (no HLR_ENV_CAN_RENDER).";
     } catch (const std::exception& e) {

@@ -8,6 +8,7 @@
 #include "hilorl/core/checkpoint.hpp"
 #include "hilorl/core/error.hpp"
 #include "hilorl/core/rng.hpp"
+#include "hilorl/core/seed_streams.hpp"
 #include "hilorl/core/volley.hpp"
 
 namespace hilorl {
@@ -367,13 +368,13 @@ nlohmann::json AutomatonSummary::to_json() const {
           {"replay_success", replay.success}, {"replay", replay.to_json()},   {"files", files}};
 }
 
-uint64_t replay_seed(const nlohmann::json& cfg) { return Rng::derive(cfg["seed"], 6000); }
+uint64_t replay_seed(const nlohmann::json& cfg) { return Rng::derive(cfg["seed"], stream::kReplay); }
 
 SynthesisParams synthesis_params(const nlohmann::json& cfg, uint32_t traces) {
   SynthesisParams p;
   p.traces = traces;
   p.volley = VolleyParams::from(cfg);
-  p.seed = Rng::derive(cfg["seed"], 5000);
+  p.seed = Rng::derive(cfg["seed"], stream::kSynthesis);
   p.lists.max_rules = cfg["automaton"]["max_rules"];
   p.lists.max_literals = cfg["automaton"]["max_literals"];
   return p;

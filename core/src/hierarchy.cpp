@@ -4,6 +4,7 @@
 #include <regex>
 
 #include "hilorl/core/rng.hpp"
+#include "hilorl/core/seed_streams.hpp"
 
 namespace hilorl {
 
@@ -47,6 +48,9 @@ std::unique_ptr<Worker> Hierarchy::make_worker(const Registry& reg, const nlohma
   if (!with_planner) return w;  // the flat baseline acts on the environment alone
   if (spec.skill_count == 0)
     throw Error(w->env->id() + " has no skills: the hierarchy needs one option per skill (--flat trains without)");
+  if (spec.skill_count > stream::kMaxSkills)
+    throw Error(w->env->id() + " has " + std::to_string(spec.skill_count) + " skills; the hierarchy's seed streams are laid out for at most " +
+                std::to_string(stream::kMaxSkills) + " (core/include/hilorl/core/seed_streams.hpp)");
   for (const auto& p : cfg["predicates"]) {
     std::string pcfg;
     if (p["config"].is_string() && p["config"] == "env-default") {
@@ -62,12 +66,12 @@ std::unique_ptr<Worker> Hierarchy::make_worker(const Registry& reg, const nlohma
   for (auto& g : w->generators) n_preds += g->count();
   if (n_preds == 0) throw Error("predicates: the generators produce no predicates");
   w->planner = std::make_unique<Planner>(reg.get(cfg["planner"]["id"], HLR_KIND_PLANNER), cfg["planner"]["config"].dump(),
-                                         host, n_preds, spec.skill_count, Rng::derive(seed, 2));
+                                         host, n_preds, spec.skill_count, Rng::derive(seed, stream::kPlanner));
   const std::vector<std::string> skills = w->env->skill_names();
   for (uint32_t k = 0; k < spec.skill_count; ++k) {
     const OptionPolicy op = option_policy(cfg, skills, k);
     w->options.push_back(std::make_unique<Policy>(reg.get(op.id, HLR_KIND_POLICY), op.config.dump(), host,
-                                                  spec.observation, spec.action, Rng::derive(seed, 100 + k)));
+                                                  spec.observation, spec.action, Rng::derive(seed, stream::kOptions + k)));
   }
   return w;
 }
@@ -93,7 +97,7 @@ Hierarchy::Hierarchy(const Registry& reg, const nlohmann::json& cfg, int workers
     for (int h : cfg["ppo"]["critic_hidden"]) sizes.push_back(h);
     sizes.push_back(1);
     critic = nn::Mlp<double>(sizes, nn::Activation::relu, nn::Activation::identity);
-    nn::Rng rng(Rng::derive(seed, 3));
+    nn::Rng rng(Rng::derive(seed, stream::kCritic));
     critic.init(rng);
     const auto& ppo = cfg["ppo"];
     critic_opt = nn::Adam<double>(critic.size(), {ppo["critic_lr"].get<double>(), 0.9, 0.999, 1e-8, 0.0,

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "hilorl/core/rng.hpp"
+#include "hilorl/core/seed_streams.hpp"
 
 namespace hilorl {
 
@@ -18,12 +19,12 @@ RolloutReport rollout(const Registry& registry, const RolloutOptions& o) {
                                       spec.observation, spec.action, o.seed);
   const uint32_t od = env.obs_dim(), ad = env.act_dim();
   std::vector<double> obs(od), act(ad), metrics(spec.metric_count), metric_sum(spec.metric_count, 0.0);
-  Rng rng(Rng::derive(o.seed, 1));
+  Rng rng(Rng::derive(o.seed, stream::kRolloutActions));
   RolloutReport rep;
   auto t0 = std::chrono::steady_clock::now();
   double ret_sum = 0;
   for (uint32_t ep = 0; ep < o.episodes; ++ep) {
-    env.reset(Rng::derive(o.seed, 1000 + ep), obs.data());
+    env.reset(Rng::derive(o.seed, stream::kRolloutEpisodes + ep), obs.data());
     if (policy) policy->episode_start();
     double ret = 0;
     uint64_t len = 0;

@@ -9,6 +9,7 @@
 #include "hilorl/core/checkpoint.hpp"
 #include "hilorl/core/ppo.hpp"
 #include "hilorl/core/run_config.hpp"
+#include "hilorl/core/seed_streams.hpp"
 #include "hilorl/core/volley.hpp"
 #include "hilorl/cpp/serial.hpp"
 
@@ -87,9 +88,34 @@ nlohmann::json EvalReport::to_json() const {
           {"seconds", seconds},          {"steps_per_second", steps_per_second}};
 }
 
+namespace {
+
+// A run's stages. pretrained: the pool is trained and the run stopped there (pretrain only);
+// finetune: the components came from another run (--from) and are evaluated before the joint
+// stage fine-tunes them; flat: the flat baseline's only stage. A checkpoint stores the name.
+enum class Stage { pretrain, pretrained, finetune, planner, joint, flat, done };
+constexpr std::pair<Stage, const char*> kStageNames[] = {
+    {Stage::pretrain, "pretrain"}, {Stage::pretrained, "pretrained"}, {Stage::finetune, "finetune"}, {Stage::planner, "planner"},
+    {Stage::joint, "joint"},       {Stage::flat, "flat"},             {Stage::done, "done"}};
+
+const char* name_of(Stage stage) {
+  for (const auto& [s, name] : kStageNames)
+    if (s == stage) return name;
+  return "unknown";
+}
+
+Stage read_stage(sdk::Reader& r) {
+  const std::string name = r.get_string();
+  for (const auto& [s, n] : kStageNames)
+    if (name == n) return s;
+  r.fail("unknown stage '" + sdk::excerpt(name) + "'");
+}
+
+}  // namespace
+
 // Everything the core needs to continue a run bit-for-bit (components keep their own state).
 struct Trainer::State {
-  std::string stage = "pretrain";  // pretrain, planner, joint, flat, done
+  Stage stage = Stage::pretrain;
   uint32_t epoch = 0;              // within the stage
   uint32_t skill = 0;              // pretrain: the skill being learned
   uint64_t skill_steps = 0;        // pretrain: steps on that skill
@@ -107,7 +133,7 @@ struct Trainer::State {
 
 Trainer::State Trainer::read_state(sdk::Reader& r, uint32_t version) {
   State s;
-  s.stage = r.get_string();
+  s.stage = read_stage(r);
   s.epoch = r.get<uint32_t>();
   s.skill = r.get<uint32_t>();
   s.skill_steps = r.get<uint64_t>();
@@ -134,10 +160,10 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
   if (opt_.flat) {
     const hlr_env_spec& spec = h_->master().env->spec();
     flat_ = std::make_unique<Policy>(registry_.get(cfg["policy"]["id"], HLR_KIND_POLICY), cfg["policy"]["config"].dump(),
-                                     registry_.host(), spec.observation, spec.action, Rng::derive(cfg["seed"], 50));
-    s_->stage = "flat";
+                                     registry_.host(), spec.observation, spec.action, Rng::derive(cfg["seed"], stream::kFlatPolicy));
+    s_->stage = Stage::flat;
   }
-  s_->rng = Rng::derive(cfg["seed"], 4);
+  s_->rng = Rng::derive(cfg["seed"], stream::kPpo);
   columns_ = {"stage", "epoch", "env_steps", "episodes", "mean_return", "mean_length", "success"};
   for (const auto& m : h_->metric_names()) columns_.push_back("m_" + m);
   for (const char* c : {"skill_success", "policy_loss", "value_loss", "entropy", "approx_kl", "temperature", "critic_loss",
@@ -154,10 +180,10 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
     if (!opt_.from_run.empty()) {
       if (opt_.flat) throw Error("--from: fine-tuning needs a hierarchical run, not --flat");
       load_from_run(opt_.from_run);
-      s_->stage = "finetune";
+      s_->stage = Stage::finetune;
     } else if (!opt_.pool_dir.empty() && !opt_.flat) {
       load_pool(opt_.pool_dir);
-      s_->stage = "planner";
+      s_->stage = Stage::planner;
     }
   }
   check_pretrain();
@@ -261,7 +287,7 @@ double Trainer::skill_success(uint32_t skill, uint32_t episodes) {
   std::vector<double> obs(h_->obs_dim()), next(h_->obs_dim()), act(h_->act_dim());
   uint32_t ok = 0;
   for (uint32_t e = 0; e < episodes; ++e) {
-    w.env->skill_reset(skill, Rng::derive(opt_.config["seed"], 777) + e, obs.data());
+    w.env->skill_reset(skill, Rng::derive(opt_.config["seed"], stream::kSkillEvaluation) + e, obs.data());
     for (uint32_t t = 0; t < max_steps; ++t) {
       w.options[skill]->act(1, obs.data(), false, act.data());
       hlr_step_result r = w.env->step(act.data(), next.data());
@@ -309,7 +335,7 @@ void Trainer::pretrain() {
       uint32_t n_upd = 0;
       while (s_->skill_steps < chunk_end) {
         check_interrupt();
-        w.env->skill_reset(k, Rng::derive(seed, 10 + k) + s_->episodes, obs.data());
+        w.env->skill_reset(k, Rng::derive(seed, stream::kSkillEpisodes + k) + s_->episodes, obs.data());
         pol.episode_start();
         ++s_->episodes;
         for (uint32_t t = 0; t < max_steps && s_->skill_steps < chunk_end; ++t) {
@@ -445,7 +471,7 @@ void Trainer::train_planner(bool joint) {
       restore(s_->restart_from);
       s_->rng = Rng::derive(s_->rng, restart);
     }
-    uint64_t base = Rng::derive(cfg["seed"], joint ? 30 : 20);
+    uint64_t base = Rng::derive(cfg["seed"], joint ? stream::kJointEpisodes : stream::kPlannerEpisodes);
     if (restart > 0) base = Rng::derive(base, restart);
     base += uint64_t(within) * episodes;
     std::vector<Episode> eps =
@@ -496,7 +522,7 @@ void Trainer::train_planner(bool joint) {
     }
     h_->sync_replicas(joint);
     if (select_eps && ((within + 1) % select_every == 0 || within + 1 == per_run)) {
-      const EvalReport v = evaluate_on(Rng::derive(cfg["seed"], 998), select_eps);
+      const EvalReport v = evaluate_on(Rng::derive(cfg["seed"], stream::kValidation), select_eps);
       m["val_return"] = v.ret.mean;
       if (sm >= 0) m["val_success"] = v.metrics.at(h_->metric_names()[sm]).mean;
       for (const auto& [name, stat] : v.metrics) m["val_m_" + name] = stat.mean;
@@ -561,7 +587,7 @@ void Trainer::train_flat() {
     const uint64_t chunk_end = std::min<uint64_t>(budget, s_->env_steps + eval_every);
     while (s_->env_steps < chunk_end) {
       check_interrupt();
-      w.env->reset(Rng::derive(opt_.config["seed"], 40) + s_->episodes, obs.data());
+      w.env->reset(Rng::derive(opt_.config["seed"], stream::kFlatEpisodes) + s_->episodes, obs.data());
       flat_->episode_start();
       ++s_->episodes;
       for (;;) {
@@ -629,10 +655,10 @@ EvalReport Trainer::evaluate_alone(Policy& policy, const std::string& name, uint
 
 EvalReport Trainer::evaluate_option(uint32_t skill, uint32_t episodes) {
   return evaluate_alone(*h_->master().options.at(skill), h_->option_names().at(skill),
-                        Rng::derive(opt_.config["seed"], 997), episodes);
+                        Rng::derive(opt_.config["seed"], stream::kAlone), episodes);
 }
 
-uint64_t Trainer::evaluation_seed() const { return Rng::derive(opt_.config["seed"], 999); }
+uint64_t Trainer::evaluation_seed() const { return Rng::derive(opt_.config["seed"], stream::kEvaluation); }
 
 EvalReport Trainer::evaluate(uint32_t episodes, std::vector<Episode>* kept) {
   if (flat_) {
@@ -680,41 +706,41 @@ EvalReport episodes_report(const Hierarchy& h, const std::vector<Episode>& eps) 
 
 EvalReport Trainer::run() {
   if (opt_.flat) {
-    if (s_->stage == "flat") train_flat();
+    if (s_->stage == Stage::flat) train_flat();
   } else {
-    if (s_->stage == "pretrain") {
+    if (s_->stage == Stage::pretrain) {
       if (s_->skill == 0 && s_->skill_steps == 0 && s_->epoch == 0) save_checkpoint();
       pretrain();
-      s_->stage = opt_.pretrain_only ? "pretrained" : "planner";
+      s_->stage = opt_.pretrain_only ? Stage::pretrained : Stage::planner;
       s_->epoch = 0;
       save_checkpoint();
     }
     if (opt_.pretrain_only) return EvalReport{};
-    if (s_->stage == "pretrained") s_->stage = "planner";
-    if (s_->stage == "finetune") {
+    if (s_->stage == Stage::pretrained) s_->stage = Stage::planner;
+    if (s_->stage == Stage::finetune) {
       // The transferred components, before any fine-tuning (Table 5's "before").
       EvalReport before = evaluate(opt_.config["eval"]["episodes"]);
       write_file_atomic(opt_.out_dir + "/eval_before.json", before.to_json().dump(2) + "\n");
-      s_->stage = "joint";
+      s_->stage = Stage::joint;
       save_checkpoint();
     }
-    if (s_->stage == "planner") {
+    if (s_->stage == Stage::planner) {
       train_planner(false);
-      s_->stage = opt_.no_joint ? "done" : "joint";
+      s_->stage = opt_.no_joint ? Stage::done : Stage::joint;
       s_->epoch = 0;
       save_checkpoint();
     }
-    if (s_->stage == "joint") {
+    if (s_->stage == Stage::joint) {
       if (opt_.no_joint) {
-        s_->stage = "done";
+        s_->stage = Stage::done;
       } else {
         train_planner(true);
-        s_->stage = "done";
+        s_->stage = Stage::done;
         s_->epoch = 0;
       }
     }
   }
-  s_->stage = "done";
+  s_->stage = Stage::done;
   save_checkpoint();
   EvalReport rep = evaluate(opt_.config["eval"]["episodes"]);
   write_file_atomic(opt_.out_dir + "/eval.json", rep.to_json().dump(2) + "\n");
@@ -728,7 +754,7 @@ void Trainer::save_checkpoint() {
   w.put(kStateMagic);
   w.put(kStateVersion);
   w.put_string(opt_.config.dump());
-  w.put_string(s_->stage);
+  w.put_string(name_of(s_->stage));
   w.put(s_->epoch);
   w.put(s_->skill);
   w.put(s_->skill_steps);
@@ -832,7 +858,8 @@ void Trainer::load_from_run(const std::string& run_dir) {
     const uint32_t version = read_state_header(r);
     r.get_string();  // its config: this run's replaces it
     const State s = read_state(r, version);
-    if (s.stage != "done") throw Error(path + ": the run has not finished (stage '" + s.stage + "'); fine-tune from a trained run");
+    if (s.stage != Stage::done)
+      throw Error(path + ": the run has not finished (stage '" + name_of(s.stage) + "'); fine-tune from a trained run");
     load_components(r, path);
   } catch (const sdk::Error& e) {
     throw Error(e.what());
@@ -846,7 +873,7 @@ Trainer::CheckpointHeader Trainer::read_checkpoint_header(const std::vector<uint
     CheckpointHeader h;
     h.version = read_state_header(r);
     h.config = r.get_string();
-    h.stage = read_state(r, h.version).stage;
+    h.stage = name_of(read_state(r, h.version).stage);
     h.flat = r.get<uint8_t>() != 0;
     return h;
   } catch (const sdk::Error& e) {

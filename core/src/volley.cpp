@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "hilorl/core/rng.hpp"
+#include "hilorl/core/seed_streams.hpp"
 
 namespace hilorl {
 
@@ -40,7 +41,7 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
                            const VolleyHooks* hooks) {
   const uint32_t od = h.obs_dim(), ad = h.act_dim(), np = h.predicate_count(), no = h.option_count();
   const bool train_planner = mode != VolleyMode::evaluate, joint = mode == VolleyMode::joint;
-  Rng rng(Rng::derive(seed, 7));
+  Rng rng(Rng::derive(seed, stream::kDecisions));
   std::vector<double> obs(od), next(od), act(ad), preds(np), next_preds(np), probs(no);
   std::vector<uint32_t> available(no);
   Episode ep;
@@ -53,7 +54,7 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
   // The planner's choice at P0 among the available options (`available`, for the current
   // state): sampled from the training model, or argmax of the evaluation model.
   auto choose = [&](const double* P, double* logp) {
-    w.planner->forward(1, P, train_planner, Rng::derive(seed, 1000 + decision++), probs.data());
+    w.planner->forward(1, P, train_planner, Rng::derive(seed, stream::kDecisionNoise + decision++), probs.data());
     mask_unavailable(probs.data(), available.data(), no);
     softmax(probs.data(), no);
     uint32_t c = 0;
