@@ -129,6 +129,17 @@ struct Trainer::State {
   uint32_t best_epoch = 0;
   std::vector<uint8_t> best;
   std::vector<uint8_t> restart_from;  // select.restarts > 1: the stage's start (a snapshot())
+
+  // The one rule of every stage's selection: a candidate (scored at `epoch`, `shortfall` outside
+  // select's bounds, 0 where there are none) is kept, as `save()` makes it, when nothing is kept
+  // yet or it beats the kept one: a smaller shortfall, else a score at least as high (the later of
+  // equals, which has trained more).
+  template <class Save>
+  void offer(double score, double shortfall, uint32_t epoch, Save&& save) {
+    if (best.empty() || shortfall < best_shortfall || (shortfall == best_shortfall && score >= best_score))
+      best_score = score, best_shortfall = shortfall, best_epoch = epoch, best = save();
+  }
+  void forget_best() { best_score = 0, best_shortfall = 0, best_epoch = 0, best.clear(); }
 };
 
 Trainer::State Trainer::read_state(sdk::Reader& r, uint32_t version) {
@@ -356,16 +367,15 @@ void Trainer::pretrain() {
       double success = skill_success(k, eval_eps);
       reached = success >= target;
       ++s_->epoch;
-      if (keep_best && !reached && (s_->best.empty() || success >= s_->best_score))
-        s_->best_score = success, s_->best_epoch = s_->epoch, s_->best = pol.save(HLR_POLICY_SAVE_REPLAY);
+      const auto kept_policy = [&] { return pol.save(HLR_POLICY_SAVE_REPLAY); };
+      if (keep_best && !reached) s_->offer(success, 0, s_->epoch, kept_policy);
       std::map<std::string, double> m{{"skill_success", success}};
       if (n_upd) m["critic_loss"] = critic_loss / n_upd;
       const bool run_ends = !reached && s_->skill_steps == run_end;
       if (restarts > 1 && run_ends) {
         const double score = evaluate_option(k, restart_eps).ret.mean;
         m["alone_return"] = score;
-        if (s_->best.empty() || score >= s_->best_score)  // the later of equals: on more episodes
-          s_->best_score = score, s_->best_epoch = static_cast<uint32_t>(run + 1), s_->best = pol.save(HLR_POLICY_SAVE_REPLAY);
+        s_->offer(score, 0, static_cast<uint32_t>(run + 1), kept_policy);
         if (run + 1 < restarts) pol.load(s_->restart_from);
       }
       add_row(stage, s_->epoch, m);
@@ -386,7 +396,8 @@ void Trainer::pretrain() {
                      restarts > 1 ? "run" : "evaluation", s_->best_epoch, last, restarts > 1 ? "alone return" : "success",
                      s_->best_score);
     }
-    s_->best_score = 0, s_->best_epoch = 0, s_->best.clear(), s_->restart_from.clear();
+    s_->forget_best();
+    s_->restart_from.clear();
     if (s_->skill + 1 < h_->option_count()) {
       // Save with the next skill as the resume point.
       ++s_->skill;
@@ -534,9 +545,7 @@ void Trainer::train_planner(bool joint) {
       for (const auto& [name, bound] : sc["select"]["at_least"].items())
         shortfall += std::max(0.0, bound.get<double>() - validation_value(v, name));
       const double score = validation_value(v, select_by);
-      if (s_->best.empty() || shortfall < s_->best_shortfall ||
-          (shortfall == s_->best_shortfall && score >= s_->best_score))
-        s_->best_score = score, s_->best_shortfall = shortfall, s_->best_epoch = s_->epoch + 1, s_->best = snapshot();
+      s_->offer(score, shortfall, s_->epoch + 1, [&] { return snapshot(); });
     }
     add_row(stage, s_->epoch + 1, m);
     report(stage, s_->epoch + 1, epochs, m);
@@ -553,7 +562,7 @@ void Trainer::train_planner(bool joint) {
         std::fprintf(stderr, "note: %s keeps epoch %u of %u (validation %s %.3f%s)\n", stage.c_str(), s_->best_epoch, epochs,
                      select_by.c_str(), s_->best_score, s_->best_shortfall > 0 ? ", the closest to its bounds" : "");
     }
-    s_->best_score = 0, s_->best_shortfall = 0, s_->best_epoch = 0, s_->best.clear();
+    s_->forget_best();
   }
   s_->restart_from.clear();
 }
