@@ -8,6 +8,7 @@
 #include "hilorl/core/checkpoint.hpp"
 #include "hilorl/core/error.hpp"
 #include "hilorl/core/rng.hpp"
+#include "hilorl/core/seed_streams.hpp"
 #include "hilorl/core/volley.hpp"
 
 namespace hilorl {
@@ -274,14 +275,6 @@ SynthesisResult synthesise(Hierarchy& h, const SynthesisParams& p) {
   return r;
 }
 
-SynthesisResult synthesise(Hierarchy& h, uint32_t traces, uint32_t volley, uint64_t seed) {
-  SynthesisParams p;
-  p.traces = traces;
-  p.volley.volley = volley;
-  p.seed = seed;
-  return synthesise(h, p);
-}
-
 ReplayResult replay(Hierarchy& h, const Automaton& a, uint32_t episodes, const VolleyParams& vp, uint64_t seed) {
   if (a.options != h.option_names()) throw Error("replay: the automaton's options are not the run's");
   require_at_least(episodes, 1, "automaton replay episodes");
@@ -375,13 +368,13 @@ nlohmann::json AutomatonSummary::to_json() const {
           {"replay_success", replay.success}, {"replay", replay.to_json()},   {"files", files}};
 }
 
-uint64_t replay_seed(const nlohmann::json& cfg) { return Rng::derive(cfg["seed"], 6000); }
+uint64_t replay_seed(const nlohmann::json& cfg) { return Rng::derive(cfg["seed"], stream::kReplay); }
 
 SynthesisParams synthesis_params(const nlohmann::json& cfg, uint32_t traces) {
   SynthesisParams p;
   p.traces = traces;
   p.volley = VolleyParams::from(cfg);
-  p.seed = Rng::derive(cfg["seed"], 5000);
+  p.seed = Rng::derive(cfg["seed"], stream::kSynthesis);
   p.lists.max_rules = cfg["automaton"]["max_rules"];
   p.lists.max_literals = cfg["automaton"]["max_literals"];
   return p;

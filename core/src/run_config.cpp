@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "hilorl/core/error.hpp"
-#include "hilorl/cpp/plugin.hpp"
+#include "hilorl/cpp/config.hpp"
 
 namespace hilorl {
 
@@ -96,7 +96,7 @@ json env_preset(const std::string& env_id) {
       "planner": {"config": {"depth": 3, "temperature_decay": 0.985, "temperature_min": 0.01, "restart_at_min": false}},
       "policy": {"config": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "batch_size": 128, "gamma": 0.95, "buffer_size": 200000}},
       "pretrain": {"steps": 40000, "episode_steps": 50, "eval_every": 2000, "eval_episodes": 50, "success": 0.98, "keep_best": true,
-                   "handover": {"grab": ["approach"], "reach": ["approach", "grab"]}},
+                   "confirm_episodes": 200, "handover": {"grab": ["approach"], "reach": ["approach", "grab"]}},
       "planner_training": {"epochs": 200, "episodes": 32},
       "joint": {"epochs": 20, "episodes": 16},
       "ppo": {"critic_lr": 0.01, "value_clip": 1000, "success_threshold": 0.2},

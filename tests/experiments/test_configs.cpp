@@ -93,6 +93,7 @@ TEST(Experiments, EachResolvesToTheConfigItsRowReports) {
       if (r.initiation_sets) chain["lift"] = {"approach", "grab"}, chain["reach"] = {"approach", "grab", "lift"};
       EXPECT_EQ(c["pretrain"]["handover"], chain) << where;
       EXPECT_EQ(c["pretrain"]["handover_share"], 0.5) << where;
+      EXPECT_EQ(c["pretrain"]["confirm_episodes"], 200) << where;
     }
     if (std::string(r.file).find("_expert") != std::string::npos) {
       ASSERT_EQ(c["predicates"].size(), 2u) << where;

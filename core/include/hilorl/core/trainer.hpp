@@ -17,7 +17,9 @@
 
 #include "hilorl/core/hierarchy.hpp"
 #include "hilorl/core/rng.hpp"
+#include "hilorl/core/seed_streams.hpp"
 #include "hilorl/core/volley.hpp"
+#include "hilorl/cpp/serial.hpp"
 
 namespace hilorl {
 
@@ -91,8 +93,7 @@ class Trainer {
   // The pre-training evaluation of option `skill`: the fraction of `episodes` seeded skill
   // episodes (deterministic actions) that reach the skill's done test; `stream` names their
   // seeds (the evaluation's, or pretrain.confirm_episodes' fresh ones).
-  static constexpr uint64_t kEvalStream = 777, kConfirmStream = 778;
-  double skill_success(uint32_t skill, uint32_t episodes, uint64_t stream = kEvalStream);
+  double skill_success(uint32_t skill, uint32_t episodes, uint64_t seeds = stream::kSkillEvaluation);
   // Option `skill` acting alone on `episodes` of the environment's own episodes (deterministic,
   // the episodes pretrain.restarts compares its runs on).
   EvalReport evaluate_option(uint32_t skill, uint32_t episodes);
