@@ -180,11 +180,14 @@ TEST(HighwayEnvAlignment, LoadSceneRejectsScenesWithoutOneEgo) {
   EXPECT_EQ(sim.steps(), 0u);
 }
 
-// IDM alone: from highway-env's state at the start of every step, with its target lanes (MOBIL's
-// output), every moving car's acceleration.
-TEST(HighwayEnvAlignment, IdmAcceleration) {
+// One of the cars' per-frame decisions alone: from highway-env's state at the start of every
+// step, with its target lanes (MOBIL's output), `ours(sim, car, lane)` for every moving car
+// against the recorded decision's element `field`, to `tol` (relative above 1). Returns the
+// number compared; `worst` gets the largest difference.
+template <class Ours>
+size_t compare_decisions(size_t field, double tol, const char* what, Ours ours, double& worst) {
   size_t compared = 0;
-  double worst = 0;
+  worst = 0;
   for (const Trace& t : traces()) {
     Replay r(t);
     Divergence d;
@@ -195,40 +198,32 @@ TEST(HighwayEnvAlignment, IdmAcceleration) {
       r.stand(cars);
       for (size_t i = 1; i < cars.size(); ++i) {
         if (cars[i].crashed) continue;  // a crashed car takes no decision
-        const double a = r.sim.idm_command(static_cast<int32_t>(i)), ref = dec[i][0];
-        worst = std::max(worst, std::abs(a - ref));
-        d.near(a, ref, 1e-9 * std::max(1.0, std::abs(ref)), at(t, k, i, "IDM acceleration"));
+        const double o = ours(r.sim, static_cast<int32_t>(i), cars[i].target_lane), ref = dec[i][field];
+        worst = std::max(worst, std::abs(o - ref));
+        d.near(o, ref, tol * std::max(1.0, std::abs(ref)), at(t, k, i, what));
         ++compared;
       }
     }
     EXPECT_FALSE(d.found) << d.str();
   }
+  return compared;
+}
+
+// IDM alone: every moving car's acceleration.
+TEST(HighwayEnvAlignment, IdmAcceleration) {
+  double worst = 0;
+  const size_t compared = compare_decisions(0, 1e-9, "IDM acceleration",
+                                            [](Sim& sim, int32_t car, int32_t) { return sim.idm_command(car); }, worst);
   std::printf("IDM: %zu accelerations compared, largest difference %.3g m/s^2\n", compared, worst);
   EXPECT_GT(compared, 10000u);
 }
 
 // The steering controller alone: from the same states, every moving car's steering angle.
 TEST(HighwayEnvAlignment, SteeringController) {
-  size_t compared = 0;
   double worst = 0;
-  for (const Trace& t : traces()) {
-    Replay r(t);
-    Divergence d;
-    for (size_t k = 0; k < t.j.at("steps").size() && !d.found; ++k) {
-      std::vector<Vehicle> cars = state_before(t.j, k);
-      const json& dec = t.j.at("steps")[k].at("decision");
-      for (size_t i = 0; i < cars.size(); ++i) cars[i].target_lane = dec[i][2];
-      r.stand(cars);
-      for (size_t i = 1; i < cars.size(); ++i) {
-        if (cars[i].crashed) continue;
-        const double s = std::atan(r.sim.idm_steering_tan(static_cast<int32_t>(i), cars[i].target_lane)), ref = dec[i][1];
-        worst = std::max(worst, std::abs(s - ref));
-        d.near(s, ref, 1e-12, at(t, k, i, "steering angle"));
-        ++compared;
-      }
-    }
-    EXPECT_FALSE(d.found) << d.str();
-  }
+  const size_t compared = compare_decisions(
+      1, 1e-12, "steering angle",
+      [](Sim& sim, int32_t car, int32_t lane) { return std::atan(sim.idm_steering_tan(car, lane)); }, worst);
   std::printf("steering: %zu angles compared, largest difference %.3g rad\n", compared, worst);
   EXPECT_GT(compared, 10000u);
 }

@@ -383,19 +383,23 @@ TEST(Loop, SweepRunsEachSeedAsItsOwnRunWithAnyNumberOfJobs) {
   }
 }
 
+// The error a trainer made with small()'s config and `sets` throws (named when it is made, before
+// any stage runs), or "no error".
+std::string trainer_error(const std::string& name, const std::vector<std::string>& sets) {
+  const std::string d = tmpdir(name);
+  std::string message = "no error";
+  try {
+    Trainer(registry(), small(d, sets));
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  fs::remove_all(d);
+  return message;
+}
+
 TEST(Loop, SelectionAndRestartConfigErrorsNameTheKey) {
   // Named when the trainer is made, before any stage runs.
-  auto message = [](std::vector<std::string> sets) {
-    std::string d = tmpdir("select-bad");
-    try {
-      Trainer(registry(), small(d, sets));
-    } catch (const Error& e) {
-      fs::remove_all(d);
-      return std::string(e.what());
-    }
-    fs::remove_all(d);
-    return std::string("no error");
-  };
+  const auto message = [](std::vector<std::string> sets) { return trainer_error("select-bad", sets); };
   const std::string known = "(one of \"return\", \"length\", \"success\", \"visited_a\", \"has_key\", \"steps\")";
   EXPECT_EQ(message({"joint.select.episodes=5", "joint.select.by=speed"}),
             "config key 'joint.select.by' names \"speed\", which env.waypoints does not measure " + known);
@@ -461,17 +465,7 @@ TEST(Loop, PreTrainingStartsASkillWhereItsPredecessorsHandOver) {
 }
 
 TEST(Loop, HandOverConfigErrorsNameTheKey) {
-  auto message = [](std::vector<std::string> sets) {
-    std::string d = tmpdir("ho-bad");
-    try {
-      Trainer(registry(), small(d, sets));
-    } catch (const Error& e) {
-      fs::remove_all(d);
-      return std::string(e.what());
-    }
-    fs::remove_all(d);
-    return std::string("no error");
-  };
+  const auto message = [](std::vector<std::string> sets) { return trainer_error("ho-bad", sets); };
   const std::string skills = "(the skills: go_to_a, go_to_b)";
   EXPECT_EQ(message({R"(pretrain.handover={"go_to_c": ["go_to_a"]})"}),
             "config key 'pretrain.handover': no skill 'go_to_c' " + skills);
