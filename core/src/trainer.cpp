@@ -230,6 +230,7 @@ void Trainer::check_pretrain() const {
 void Trainer::read_handover() {
   const auto& names = h_->option_names();
   handover_.assign(names.size(), {});
+  handover_share_ = opt_.config["pretrain"]["handover_share"];
   const auto index = [&](const std::string& name, const std::string& where) {
     const auto it = std::find(names.begin(), names.end(), name);
     if (it == names.end()) {
@@ -332,8 +333,7 @@ void Trainer::add_row(const std::string& stage, uint32_t epoch, const std::map<s
 uint64_t Trainer::start_skill_episode(uint32_t skill, uint64_t seed, std::vector<double>& obs) {
   Worker& w = h_->master();
   uint64_t steps = 0;
-  const double share = opt_.config["pretrain"]["handover_share"];
-  if (!handover_[skill].empty() && Rng{seed ^ 0x3C6EF372FE94F82Bull}.uniform() < share) {
+  if (!handover_[skill].empty() && Rng{seed ^ stream::kHandoverDrawSalt}.uniform() < handover_share_) {
     w.env->reset(seed, obs.data());
     bool handed = true;
     for (uint32_t p : handover_[skill]) {

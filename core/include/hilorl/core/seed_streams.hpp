@@ -31,6 +31,10 @@ inline constexpr uint64_t kReplay = 6000;          // the automaton replay's hel
 inline constexpr uint64_t kDecisions = 7;          // sampling the planner's decisions
 inline constexpr uint64_t kDecisionNoise = 1000;   // + decision: the planner's training noise
 
+// Mixed into a pre-training episode's seed (XOR, not a derived stream): whether the episode
+// starts from its skill's pretrain.handover chain.
+inline constexpr uint64_t kHandoverDrawSalt = 0x3C6EF372FE94F82Bull;
+
 // From a rollout's seed (hilorl rollout).
 inline constexpr uint64_t kRolloutActions = 1;     // the random policy's actions
 inline constexpr uint64_t kRolloutEpisodes = 1000; // + episode: the episode seeds

@@ -146,6 +146,7 @@ class Trainer {
   std::vector<std::string> columns_;
   // pretrain.handover: per skill, the skills whose learned options hand over to it, in order.
   std::vector<std::vector<uint32_t>> handover_;
+  double handover_share_ = 0;  // pretrain.handover_share
   double started_ = 0;
   // The progress display's ETA is per stage (and per resumed stage): the stage on display, the
   // epoch it was at when it began, when that was (about the previous report's time), and the
