@@ -1,8 +1,10 @@
-# The installed package: find_package(hilorl) gives hilorl::abi (the plugin headers),
-# hilorl::hilorl (libhilorl.so) and hilorl_add_plugin(); pkg-config gives hilorl.
+# The installed package: find_package(hilorl) gives hilorl::abi (the C plugin headers),
+# hilorl::sdk (the C++ plugin helper, when nlohmann-json is found), hilorl::hilorl (libhilorl.so)
+# and hilorl_add_plugin(); pkg-config gives hilorl.
 include(CMakePackageConfigHelpers)
 set(HILORL_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/hilorl")
 install(EXPORT hilorlTargets NAMESPACE hilorl:: DESTINATION "${HILORL_CMAKE_DIR}")
+install(EXPORT hilorlSdkTargets NAMESPACE hilorl:: DESTINATION "${HILORL_CMAKE_DIR}")
 configure_package_config_file("${CMAKE_SOURCE_DIR}/cmake/hilorlConfig.cmake.in"
   "${CMAKE_BINARY_DIR}/hilorlConfig.cmake" INSTALL_DESTINATION "${HILORL_CMAKE_DIR}")
 write_basic_package_version_file("${CMAKE_BINARY_DIR}/hilorlConfigVersion.cmake"

@@ -29,7 +29,7 @@ add_library(hilorl::core ALIAS hilorl_core)
 target_include_directories(hilorl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(hilorl_core PRIVATE
   HILORL_BIN_TO_PLUGINS="${HILORL_BIN_TO_PLUGINS}" HILORL_LIB_TO_PLUGINS="${HILORL_LIB_TO_PLUGINS}")
-target_link_libraries(hilorl_core PUBLIC hilorl::nn hilorl::abi nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
+target_link_libraries(hilorl_core PUBLIC hilorl::nn hilorl::sdk Threads::Threads ${CMAKE_DL_LIBS})
 
 add_subdirectory(cli)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/conformance/CMakeLists.txt")

@@ -2,7 +2,7 @@
 # Its kernels (src/kernels.cpp) are compiled once per CPU target and chosen at start-up.
 add_library(hilorl_nn_usage INTERFACE)
 target_include_directories(hilorl_nn_usage INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(hilorl_nn_usage INTERFACE Eigen3::Eigen hilorl::abi hilorl::cpu)
+target_link_libraries(hilorl_nn_usage INTERFACE Eigen3::Eigen hilorl::sdk hilorl::cpu)
 # Every buffer Eigen allocates is 64-byte aligned, whatever the target of the code that allocates
 # it: the AVX-512 kernels may then assume it, and element-wise loops split a buffer into
 # scalar head and vector body at the same place in every build (no dependence on malloc).

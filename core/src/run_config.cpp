@@ -129,6 +129,21 @@ void check_kind(const json& def, const json& value, const std::string& path) {
   if (def.is_number_unsigned() && !value.is_number_unsigned()) fail("a whole number >= 0");
 }
 
+// "KEY+": [...] appends to the list KEY as merged so far (e.g. "predicates+" adds a generator to
+// the environment's default stack without restating it). Keys are visited in sorted order, so a
+// "KEY" beside it in the same document replaces the list first. False when `key` is no such key.
+bool append_to_list(json& base, const std::string& key, const json& value, const std::string& path) {
+  if (key.size() < 2 || key.back() != '+') return false;
+  const std::string list = key.substr(0, key.size() - 1);
+  if (!base.contains(list)) return false;
+  if (!base[list].is_array())
+    throw Error("config key '" + sdk::excerpt(path, 120) + "': '" + list + "' is not a list, so nothing can be appended to it");
+  if (!value.is_array())
+    throw Error("config key '" + sdk::excerpt(path, 120) + "': expected a list to append, got " + sdk::excerpt_value(value));
+  for (const json& v : value) base[list].push_back(v);
+  return true;
+}
+
 // Merge `over` into `base`: unknown keys are errors (named, with the closest known key); a
 // component's "config" is merged deeply without checks (the component validates it) and is
 // reset when the component's id changes; select's bounds are merged without checks too (the
@@ -140,6 +155,7 @@ void merge(json& base, const json& over, const std::string& where, bool free_for
     base["config"] = json::object();
   for (auto it = over.begin(); it != over.end(); ++it) {
     const std::string path = where + "." + it.key();
+    if (!free_form && !base.contains(it.key()) && append_to_list(base, it.key(), it.value(), path)) continue;
     if (!free_form && !base.contains(it.key())) {
       std::string msg = "unknown config key '" + sdk::excerpt(path, 120) + "'";
       std::string near = sdk::closest_key(it.key(), base);

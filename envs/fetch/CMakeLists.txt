@@ -2,7 +2,7 @@
 # two engine backends, two plugins.
 add_library(hilorl_fetch_task STATIC src/task.cpp src/fetch_env.cpp)
 target_include_directories(hilorl_fetch_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(hilorl_fetch_task PUBLIC hilorl::abi)
+target_link_libraries(hilorl_fetch_task PUBLIC hilorl::sdk)
 set_target_properties(hilorl_fetch_task PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 add_library(hilorl_fetch_bullet_physics STATIC src/bullet_physics.cpp)

@@ -169,3 +169,25 @@ TEST(ConfigParse, ExcerptCutsAtACharacterBoundary) {
   EXPECT_EQ(sdk::excerpt("aaaaaaaaa\xc3\xa9zzz", 10), "aaaaaaaaa...");  // é would be split
   EXPECT_EQ(sdk::excerpt(std::string("a\0b\n", 4)), "a\\x00b\\x0a");
 }
+
+TEST(ConfigParse, PlusKeyAppendsToTheListItNames) {
+  const json def = resolve_run_config("env.waypoints", "", {});
+  ASSERT_EQ(def["predicates"].size(), 1u);
+  // Appended to the defaults without restating them, from the file and from --set.
+  json r = resolve_run_config("env.waypoints", R"({"predicates+": [{"id": "predicates.extra", "config": {"k": 1}}]})",
+                              {R"(predicates+=[{"id": "predicates.more"}])"});
+  ASSERT_EQ(r["predicates"].size(), 3u);
+  EXPECT_EQ(r["predicates"][0], def["predicates"][0]);
+  EXPECT_EQ(r["predicates"][1]["id"], "predicates.extra");
+  EXPECT_EQ(r["predicates"][2]["id"], "predicates.more");
+  EXPECT_FALSE(r.contains("predicates+"));  // the resolved config holds the list alone
+  // Beside the list in the same document: the list replaces first, then the append.
+  r = resolve_run_config("env.waypoints", R"({"predicates+": [{"id": "b"}], "predicates": [{"id": "a"}]})", {});
+  ASSERT_EQ(r["predicates"].size(), 2u);
+  EXPECT_EQ(r["predicates"][0]["id"], "a");
+  EXPECT_EQ(r["predicates"][1]["id"], "b");
+  EXPECT_EQ(run_error(R"({"predicates+": {"id": "b"}})"),
+            R"(config key 'config.predicates+': expected a list to append, got {"id":"b"})");
+  EXPECT_EQ(run_error(R"({"volley+": [1]})"), "config key 'config.volley+': 'volley' is not a list, so nothing can be appended to it");
+  EXPECT_CONTAINS(run_error(R"({"predicate+": []})"), "unknown config key 'config.predicate+'");
+}

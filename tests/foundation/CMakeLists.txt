@@ -19,7 +19,7 @@ set_target_properties(test_no_entry PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTOR
 
 # The ABI headers compile as C11 and as C++20 with warnings as errors.
 add_library(test_abi_headers OBJECT abi_headers.c abi_headers.cpp)
-target_link_libraries(test_abi_headers PRIVATE hilorl::abi)
+target_link_libraries(test_abi_headers PRIVATE hilorl::sdk)
 target_compile_options(test_abi_headers PRIVATE -Werror $<$<COMPILE_LANGUAGE:C>:-pedantic>)
 
 add_executable(test_foundation test_loader.cpp test_sdk.cpp test_waypoints.cpp $<TARGET_OBJECTS:test_abi_headers>)
