@@ -24,7 +24,8 @@ add_library(hilorl_core STATIC
   src/automaton.cpp
   src/automaton_file.cpp
   src/decision_list.cpp
-  src/report.cpp)
+  src/report.cpp
+  src/describe.cpp)
 add_library(hilorl::core ALIAS hilorl_core)
 target_include_directories(hilorl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(hilorl_core PRIVATE

@@ -61,6 +61,7 @@ std::string write_run_report(Trainer* t, const std::string& run_dir, uint32_t fr
 void add_report(CLI::App& app, Context& ctx);
 
 void add_plugins(CLI::App& app, Context& ctx);
+void add_describe(CLI::App& app, Context& ctx);
 void add_train(CLI::App& app, Context& ctx);
 void add_rollout(CLI::App& app, Context& ctx);
 void add_run(CLI::App& app, Context& ctx);

@@ -9,12 +9,15 @@ namespace hilorl::cli {
 void add_plugins(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand("plugins", "List every loaded component: kind, id, plugin file and versions");
   auto json = std::make_shared<bool>(false);
-  cmd->add_flag("--json", *json, "Print JSON");
+  cmd->add_flag("--json", *json, "Print JSON, with each component's config keys and defaults");
   cmd->callback([&ctx, json] {
     Registry& reg = ctx.registry();
     nlohmann::json out = nlohmann::json::array();
-    for (const auto& c : reg.components())
+    for (const auto& c : reg.components()) {
       out.push_back(component_listing(c.library->entry(), *c.component, c.library->path()));
+      // Every config key with its default (`hilorl describe ID` adds types and an env's spaces).
+      out.back()["config"] = nlohmann::json::parse(c.component->default_config_json ? c.component->default_config_json : "{}");
+    }
     if (*json) {
       std::printf("%s\n", out.dump(2).c_str());
       return;

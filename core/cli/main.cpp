@@ -82,6 +82,7 @@ int main(int argc, char** argv) {
                "Do not check what plugins return (finite, in-bounds observations and rewards, predicates in [0, 1], "
                "finite actions and logits); for benchmarks");
   add_plugins(app, ctx);
+  add_describe(app, ctx);
   add_rollout(app, ctx);
   add_train(app, ctx);
   add_automaton(app, ctx);

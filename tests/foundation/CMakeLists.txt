@@ -22,7 +22,7 @@ add_library(test_abi_headers OBJECT abi_headers.c abi_headers.cpp)
 target_link_libraries(test_abi_headers PRIVATE hilorl::sdk)
 target_compile_options(test_abi_headers PRIVATE -Werror $<$<COMPILE_LANGUAGE:C>:-pedantic>)
 
-add_executable(test_foundation test_loader.cpp test_sdk.cpp test_waypoints.cpp $<TARGET_OBJECTS:test_abi_headers>)
+add_executable(test_foundation test_loader.cpp test_sdk.cpp test_waypoints.cpp test_describe.cpp $<TARGET_OBJECTS:test_abi_headers>)
 target_link_libraries(test_foundation PRIVATE hilorl::core GTest::gtest_main)
 add_dependencies(test_foundation test_bad_abi test_c_plugin test_dup_a test_dup_b test_no_entry hilorl_testenvs)
 target_compile_definitions(test_foundation PRIVATE
@@ -33,6 +33,9 @@ gtest_discover_tests(test_foundation)
 add_test(NAME plugin_symbols COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.sh "${HILORL_PLUGIN_OUTPUT_DIR}")
 # The CLI, the C host and the Python host.
 add_test(NAME cli_plugins_lists_waypoints COMMAND sh -c "$<TARGET_FILE:hilorl> plugins --json | grep -q '\"env.waypoints\"'")
+add_test(NAME cli_plugins_json_has_config COMMAND sh -c "$<TARGET_FILE:hilorl> plugins --json | grep -q '\"vehicles_count\": 50'")
+add_test(NAME cli_describe_highway COMMAND sh -c
+  "$<TARGET_FILE:hilorl> describe env.highway > d.txt && grep -q '6  ahead_x  \\[-40.0, 40.0\\]' d.txt && grep -q 'vehicles_count = 50' d.txt && $<TARGET_FILE:hilorl> describe env.highway --json | grep -q '\"merge_left\"'")
 add_test(NAME cli_rollout_json COMMAND sh -c
   "$<TARGET_FILE:hilorl> rollout --env env.waypoints --episodes 5 --json > rollout.json && for k in episodes mean_return mean_length metrics steps_per_second; do grep -q \\\"$k\\\" rollout.json || exit 1; done")
 add_test(NAME cli_bad_config_names_key COMMAND sh -c

@@ -1,0 +1,150 @@
+#include "hilorl/core/describe.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "hilorl/core/components.hpp"
+#include "hilorl/core/error.hpp"
+
+namespace hilorl {
+namespace {
+
+using json = nlohmann::json;
+
+const char* kind_of(const json& v) {
+  if (v.is_boolean()) return "boolean";
+  if (v.is_number_unsigned()) return "integer >= 0";
+  if (v.is_number_integer()) return "integer";
+  if (v.is_number()) return "number";
+  if (v.is_string()) return "string";
+  if (v.is_array()) return "list";
+  if (v.is_object()) return "object";
+  return "null";
+}
+
+// Every key of a config object with its default and type; nested objects are walked (their keys
+// named by path, "a.b"), an empty object stands for itself (a free-form config).
+void flatten(const json& obj, const std::string& prefix, json& out) {
+  for (auto it = obj.begin(); it != obj.end(); ++it) {
+    const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
+    if (it.value().is_object() && !it.value().empty()) {
+      flatten(it.value(), key, out);
+      continue;
+    }
+    out.push_back({{"key", key}, {"default", it.value()}, {"type", kind_of(it.value())}});
+  }
+}
+
+// A bound as JSON: infinite bounds as the strings "-inf" / "inf" (JSON has no infinity).
+json bound(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+
+json box_json(const hlr_box& b) {
+  json out = json::array();
+  for (uint32_t i = 0; i < b.dim; ++i)
+    out.push_back({{"index", i}, {"name", b.names[i]}, {"low", bound(b.low[i])}, {"high", bound(b.high[i])}});
+  return out;
+}
+
+json env_json(Environment& env) {
+  const hlr_env_spec& s = env.spec();
+  json skills = json::array();
+  for (uint32_t k = 0; k < s.skill_count; ++k)
+    skills.push_back({{"index", k}, {"name", s.skills[k].name}, {"description", s.skills[k].description ? s.skills[k].description : ""}});
+  json metrics = json::array();
+  for (uint32_t m = 0; m < s.metric_count; ++m) metrics.push_back({{"name", s.metric_names[m]}, {"success", m == s.success_metric}});
+  json out = {{"observation", box_json(s.observation)},
+              {"action", box_json(s.action)},
+              {"max_episode_steps", s.max_episode_steps},
+              {"metrics", metrics},
+              {"skills", skills},
+              {"initiation_sets", env.has_initiation()},
+              {"can_save", env.can_save()},
+              {"can_render", env.can_render()}};
+  out["default_predicates"] = s.default_predicates_json ? json::parse(s.default_predicates_json) : json();
+  return out;
+}
+
+json predicates_json(const Registry& reg, const ComponentRecord& rec, const DescribeOptions& o) {
+  Environment env(reg.get(o.env, HLR_KIND_ENV), o.env_config, reg.host());
+  std::string config = o.config;
+  if (config == "\"env-default\"" || config == "env-default") {
+    if (!env.spec().default_predicates_json) throw Error(o.env + " has no default predicate configuration");
+    config = env.spec().default_predicates_json;
+  }
+  PredicateGenerator gen(rec, config, reg.host(), env.spec().observation);
+  const hlr_box& obs = env.spec().observation;
+  json out = json::array();
+  for (uint32_t i = 0; i < gen.count(); ++i) {
+    const hlr_predicate_info info = gen.describe(i);
+    json sources = json::array();
+    for (uint32_t j = 0; j < info.source_count; ++j) sources.push_back(obs.names[info.sources[j]]);
+    out.push_back({{"index", i}, {"id", info.id ? info.id : ""}, {"text", info.text ? info.text : ""}, {"sources", sources}});
+  }
+  return out;
+}
+
+}  // namespace
+
+json describe_component(const Registry& reg, const std::string& id, const DescribeOptions& o) {
+  const ComponentRecord* rec = reg.find(id);
+  if (!rec) throw Error("no component '" + id + "' is loaded (`hilorl plugins` lists them)");
+  json d = component_listing(rec->library->entry(), *rec->component, rec->library->path());
+  json keys = json::array();
+  flatten(json::parse(rec->component->default_config_json ? rec->component->default_config_json : "{}"), "", keys);
+  d["config"] = keys;
+  if (rec->component->kind == HLR_KIND_ENV) {
+    Environment env(*rec, o.config, reg.host());
+    d.update(env_json(env));
+  } else if (rec->component->kind == HLR_KIND_PREDICATES && !o.env.empty()) {
+    d["bound_to"] = o.env;
+    d["predicates"] = predicates_json(reg, *rec, o);
+  }
+  return d;
+}
+
+std::string describe_text(const json& d) {
+  std::ostringstream s;
+  auto str = [](const json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); };
+  s << d["id"].get<std::string>() << " (" << str(d["kind"]) << "): " << str(d["description"]) << "\n"
+    << "  plugin " << str(d["plugin"]) << " " << str(d["plugin_version"]) << " (ABI " << str(d["abi_version"]) << "), "
+    << str(d["file"]) << "\n";
+  s << "config keys (key, default, type):\n";
+  for (const auto& k : d["config"]) {
+    s << "  " << str(k["key"]) << " = " << k["default"].dump() << "  (" << str(k["type"]) << ")";
+    if (k.contains("meaning")) s << "  " << str(k["meaning"]);
+    s << "\n";
+  }
+  auto space = [&](const char* title, const json& b) {
+    s << title << " (" << b.size() << " features: index, name, low, high):\n";
+    for (const auto& f : b) s << "  " << f["index"] << "  " << str(f["name"]) << "  [" << str(f["low"]) << ", " << str(f["high"]) << "]\n";
+  };
+  if (d.contains("observation")) {
+    space("observation", d["observation"]);
+    space("action", d["action"]);
+    s << "episode: at most " << d["max_episode_steps"] << " steps; metrics:";
+    for (const auto& m : d["metrics"]) s << " " << str(m["name"]) << (m["success"].get<bool>() ? " (success)" : "");
+    s << "\nskills (" << d["skills"].size() << "):\n";
+    for (const auto& k : d["skills"]) s << "  " << k["index"] << "  " << str(k["name"]) << "  " << str(k["description"]) << "\n";
+    s << "initiation sets: " << (d["initiation_sets"].get<bool>() ? "yes" : "no") << "; save/restore: "
+      << (d["can_save"].get<bool>() ? "yes" : "no") << "; render: " << (d["can_render"].get<bool>() ? "yes" : "no") << "\n";
+    if (d["default_predicates"].is_null())
+      s << "default predicates: none\n";
+    else
+      s << "default predicates: yes (`hilorl describe predicates.interval --env " << str(d["id"])
+        << " --config env-default` lists them; --json prints the configuration)\n";
+  }
+  if (d.contains("predicates")) {
+    s << "predicates over " << str(d["bound_to"]) << " (" << d["predicates"].size() << "):\n";
+    for (const auto& p : d["predicates"]) {
+      s << "  " << p["index"] << "  " << str(p["text"]) << "  [reads";
+      for (const auto& src : p["sources"]) s << " " << str(src);
+      s << "]\n";
+    }
+  }
+  return s.str();
+}
+
+}  // namespace hilorl
