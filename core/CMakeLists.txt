@@ -19,6 +19,10 @@ add_library(hilorl_core STATIC
   src/ppo.cpp
   src/checkpoint.cpp
   src/trainer.cpp
+  src/pretrain.cpp
+  src/planner_stage.cpp
+  src/evaluation.cpp
+  src/selection.cpp
   src/sweep.cpp
   src/hopcroft.cpp
   src/automaton.cpp

@@ -90,7 +90,7 @@ void add_chain(CLI::App& app, Context& ctx) {
       env.reset(first + e, obs.data());
       bool ok = true;
       for (size_t j = 0; j < n && ok; ++j) {
-        const OptionRun s = run_option(env, *ref[chain[j]], chain[j], obs);
+        const PolicyRun s = run_option(env, *ref[chain[j]], chain[j], obs);
         if (s.done) ref_steps[j].push_back(s.steps);
         ok = s.done && !(s.ended && j + 1 < n);
         if (!ok) ref_failed[j]++;
@@ -100,7 +100,7 @@ void add_chain(CLI::App& app, Context& ctx) {
       env.reset(first + e, obs.data());
       ok = true;
       for (size_t j = 0; j < n && ok; ++j) {
-        const OptionRun s = run_option(env, *w.options[chain[j]], chain[j], obs);
+        const PolicyRun s = run_option(env, *w.options[chain[j]], chain[j], obs);
         ok = s.done && !(s.ended && j + 1 < n);
         own_after_own[j].push_back(ok ? 1.0 : 0.0);
       }
@@ -110,11 +110,11 @@ void add_chain(CLI::App& app, Context& ctx) {
         env.reset(first + e, obs.data());
         bool handed = true;
         for (size_t m = 0; m < j && handed; ++m) {
-          const OptionRun s = run_option(env, *ref[chain[m]], chain[m], obs);
+          const PolicyRun s = run_option(env, *ref[chain[m]], chain[m], obs);
           handed = s.done && !s.ended;
         }
         if (!handed) break;
-        const OptionRun s = run_option(env, *w.options[chain[j]], chain[j], obs);
+        const PolicyRun s = run_option(env, *w.options[chain[j]], chain[j], obs);
         own_ok[j].push_back(s.done ? 1.0 : 0.0);
         if (s.done) own_steps[j].push_back(s.steps);
       }
@@ -124,7 +124,7 @@ void add_chain(CLI::App& app, Context& ctx) {
         env.reset(first + e, obs.data());
         bool handed = true;
         for (size_t m = 0; m < j && handed; ++m) {
-          const OptionRun s = run_option(env, *w.options[chain[m]], chain[m], obs);
+          const PolicyRun s = run_option(env, *w.options[chain[m]], chain[m], obs);
           handed = s.done && !s.ended;
         }
         if (!handed) break;

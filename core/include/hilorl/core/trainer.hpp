@@ -4,6 +4,10 @@
 //   3. joint training (Algorithms 1 + 2): every epoch updates both levels (HiLoRL);
 // or the flat baseline (one policy on the environment reward, no planner). Each epoch ends
 // with an atomic checkpoint; --resume continues bit-for-bit.
+//
+// Where each part lives: trainer.cpp (the stages in order, the flat baseline, the metrics CSV,
+// checkpoints), pretrain.cpp (stage 1), planner_stage.cpp (stages 2 and 3), evaluation.cpp,
+// selection.cpp (model selection and restarts).
 #pragma once
 
 #include <atomic>
@@ -15,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hilorl/core/evaluation.hpp"
 #include "hilorl/core/hierarchy.hpp"
 #include "hilorl/core/rng.hpp"
 #include "hilorl/core/seed_streams.hpp"
@@ -23,12 +28,15 @@
 
 namespace hilorl {
 
+// One epoch's (or evaluation's) values for the metrics CSV and the progress display, by column.
+using Metrics = std::map<std::string, double>;
+
 struct Progress {
   std::string stage;
   uint32_t epoch = 0, epochs = 0;
   uint64_t env_steps = 0;
   double steps_per_second = 0, eta_seconds = 0;
-  std::map<std::string, double> metrics;
+  Metrics metrics;
 };
 
 struct TrainOptions {
@@ -44,40 +52,14 @@ struct TrainOptions {
   const std::atomic<bool>* interrupt = nullptr;  // set -> stop at the next episode, keep the last checkpoint
 };
 
-struct MetricStat {
-  double mean = 0, low = 0, high = 0;  // 95 % confidence interval
-  // Within the interval, up to rounding (Wilson's bound for an all-zero rate is 0 only nearly).
-  bool contains(double v) const { return v >= low - 1e-12 && v <= high + 1e-12; }
-  nlohmann::json to_json() const { return {{"mean", mean}, {"ci95", {low, high}}}; }
-};
-
-// The mean of xs and mean +- quantile x its standard error (sample variance; no interval for
-// fewer than 2 values): quantile 1.96 for a normal 95 % interval, Student's t for few samples.
-MetricStat mean_interval(const std::vector<double>& xs, double quantile);
-// Mean and a 95 % interval: Wilson's for rates (values all 0 or 1), mean_interval's otherwise.
-MetricStat summarise(const std::vector<double>& xs);
-
-struct EvalReport {
-  uint32_t episodes = 0;
-  MetricStat ret, length;
-  std::map<std::string, MetricStat> metrics;
-  std::map<std::string, double> option_share;  // fraction of steps each option acted
-  // Fraction of the episodes that terminated (an MDP end, not the step limit) while each option
-  // acted: on highway, where the crashes happen; on Fetch-like tasks, which option finishes.
-  std::map<std::string, double> terminated_in;
-  double seconds = 0, steps_per_second = 0;
-  uint64_t steps = 0;
-  nlohmann::json to_json() const;
-};
-
-// The evaluation of these episodes (every metric with its interval, the option shares, where
-// they terminated); seconds and steps per second are the caller's to fill.
-EvalReport episodes_report(const Hierarchy& h, const std::vector<Episode>& episodes);
-
 // Thrown when TrainOptions::interrupt is set; the last checkpoint is intact.
 struct Interrupted : Error {
   using Error::Error;
 };
+
+struct PlannerStageParams;
+struct SelectParams;
+enum class Stage;  // a run's stages (trainer_state.hpp)
 
 class Trainer {
  public:
@@ -113,40 +95,54 @@ class Trainer {
   static CheckpointHeader read_checkpoint_header(const std::vector<uint8_t>& payload, const std::string& path);
 
  private:
-  struct State;
+  struct State;   // what a checkpoint holds (trainer_state.hpp)
+  struct Params;  // the stages' config, typed
+
+  // Stage 1 (pretrain.cpp).
   void pretrain();
+  void pretrain_skill(uint32_t skill);
+  void train_skill(uint32_t skill, uint64_t chunk_end, Metrics& m);
+  double evaluate_skill(uint32_t skill, Metrics& m);
+  uint64_t start_skill_episode(uint32_t skill, uint64_t seed, std::vector<double>& obs);
+  void write_pool();
+  void load_pool(const std::string& dir);
+  // Stages 2 and 3 (planner_stage.cpp).
   void train_planner(bool joint);
+  void clear_replay();
+  void restart(uint32_t run);
+  std::vector<Episode> roll_out(const PlannerStageParams& p, uint32_t run, uint32_t within);
+  Metrics update_planner(const PlannerStageParams& p, const std::vector<Episode>& episodes);
+  double count_episodes(const std::vector<Episode>& episodes, Metrics& m);
+  void update_options(const PlannerStageParams& p, const std::vector<Episode>& episodes, Metrics& m);
+  void validate(const SelectParams& select, uint32_t epoch, Metrics& m);
+  // The flat baseline (trainer.cpp).
   void train_flat();
+  // Evaluation (evaluation.cpp).
   EvalReport evaluate_alone(Policy& policy, const std::string& name, uint64_t first_seed, uint32_t episodes);
   EvalReport evaluate_on(uint64_t first_seed, uint32_t episodes, std::vector<Episode>* kept = nullptr);
+  // The run's bookkeeping and checkpoints (trainer.cpp).
+  void enter(Stage next);
+  Metrics means(const EvalReport& r) const;
+  void record(const std::string& stage, uint32_t epoch, uint32_t epochs, const Metrics& m);
+  void add_row(const std::string& stage, uint32_t epoch, const Metrics& values);
+  void report(const std::string& stage, uint32_t epoch, uint32_t epochs, const Metrics& m);
+  void check_interrupt() const;
   std::vector<uint8_t> snapshot();
   void restore(const std::vector<uint8_t>& snap);
   void save_checkpoint();
   void load_checkpoint(const std::string& path);
-  static State read_state(sdk::Reader& r, uint32_t version);
   void save_components(sdk::Writer& w);
   void load_components(sdk::Reader& r, const std::string& path);
   void load_from_run(const std::string& run_dir);
-  void add_row(const std::string& stage, uint32_t epoch, const std::map<std::string, double>& values);
-  void write_pool();
-  void load_pool(const std::string& dir);
-  void check_interrupt() const;
-  void check_pretrain() const;
-  void read_handover();
-  uint64_t start_skill_episode(uint32_t skill, uint64_t seed, std::vector<double>& obs);
-  void check_selection(const std::string& stage) const;
-  double validation_value(const EvalReport& v, const std::string& name) const;
-  void report(const std::string& stage, uint32_t epoch, uint32_t epochs, const std::map<std::string, double>& m);
 
   const Registry& registry_;
   TrainOptions opt_;
   std::unique_ptr<Hierarchy> h_;
   std::unique_ptr<Policy> flat_;
   std::unique_ptr<State> s_;
+  std::unique_ptr<Params> p_;
+  VolleyParams volley_{};
   std::vector<std::string> columns_;
-  // pretrain.handover: per skill, the skills whose learned options hand over to it, in order.
-  std::vector<std::vector<uint32_t>> handover_;
-  double handover_share_ = 0;  // pretrain.handover_share
   double started_ = 0;
   // The progress display's ETA is per stage (and per resumed stage): the stage on display, the
   // epoch it was at when it began, when that was (about the previous report's time), and the
