@@ -40,7 +40,10 @@ void Trainer::train_planner(bool joint) {
     Metrics m = update_planner(p, episodes);
     const double success = count_episodes(episodes, m);
     if (joint) update_options(p, episodes, m);
-    if (p.train_planner) m["temperature"] = h_->master().planner->schedule(HLR_SCHEDULE_EPOCH, success >= p_->success_threshold).temperature;
+    if (p.train_planner) {  // the planner's annealing advances on an epoch that succeeds
+      const bool succeeded = success >= p_->success_threshold;
+      m["temperature"] = h_->master().planner->schedule(HLR_SCHEDULE_EPOCH, succeeded).temperature;
+    }
     h_->sync_replicas(joint);
     if (p.select.validates(within + 1, static_cast<uint32_t>(p.runs.length))) validate(p.select, s_->epoch + 1, m);
     ++s_->epoch;

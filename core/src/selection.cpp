@@ -53,7 +53,9 @@ SelectParams SelectParams::from(const nlohmann::json& sel, const std::string& ke
   const auto check_name = [&](const std::string& where, const std::string& name) {
     const bool ok = name == "return" || name == "length" || (name == "success" && success_metric >= 0) ||
                     std::find(names.begin(), names.end(), name) != names.end();
-    if (!ok) throw Error("config key '" + where + "' names \"" + name + "\", which " + env + " does not measure (one of " + known + ")");
+    if (!ok)
+      throw Error("config key '" + where + "' names \"" + name + "\", which " + env + " does not measure (one of " + known +
+                  ")");
   };
   check_name(key + ".by", p.by);
   for (const char* side : {"at_most", "at_least"})

@@ -199,7 +199,7 @@ void Trainer::train_flat() {
       ++s_->episodes;
       run_policy(env, *flat_, obs, acting);
     }
-    const Metrics m = means(evaluate(opt_.config["pretrain"]["eval_episodes"]));
+    const Metrics m = means(evaluate(p_->pretrain.eval_episodes));
     ++s_->epoch;
     record(name_of(Stage::flat), s_->epoch, evaluations, m);
     if (s_->env_steps < budget) save_checkpoint();

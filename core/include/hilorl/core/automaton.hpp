@@ -22,7 +22,7 @@
 #include "hilorl/core/dfa.hpp"
 #include "hilorl/core/hierarchy.hpp"
 #include "hilorl/core/volley.hpp"
-#include "hilorl/core/trainer.hpp"
+#include "hilorl/core/evaluation.hpp"
 
 namespace hilorl {
 
