@@ -46,8 +46,7 @@ std::vector<std::vector<uint32_t>> read_handover(const nlohmann::json& handover,
 
 PretrainParams PretrainParams::from(const nlohmann::json& cfg, const std::vector<std::string>& skills) {
   const auto& pc = cfg["pretrain"];
-  PretrainParams p{.steps = pc["steps"],
-                   .eval_every = pc["eval_every"],
+  PretrainParams p{.eval_every = pc["eval_every"],
                    .episode_steps = pc["episode_steps"],
                    .eval_episodes = pc["eval_episodes"],
                    .updates_per_step = pc["updates_per_step"],
@@ -89,7 +88,7 @@ void Trainer::pretrain_skill(uint32_t k) {
   const std::string& name = h_->option_names()[k];
   const std::string stage = "pretrain/" + name;
   const auto save_policy = [&] { return policy.save(HLR_POLICY_SAVE_REPLAY); };
-  const uint32_t evaluations = static_cast<uint32_t>((p.steps + p.eval_every - 1) / p.eval_every) * p.runs.count;
+  const uint32_t evaluations = static_cast<uint32_t>((p.runs.length + p.eval_every - 1) / p.eval_every) * p.runs.count;
   if (p.runs.count > 1 && s_->skill_steps == 0) s_->selection.set_start(save_policy());
   bool reached = false;
   while (!reached && s_->skill_steps < p.runs.total()) {
@@ -113,7 +112,7 @@ void Trainer::pretrain_skill(uint32_t k) {
   }
   if (!reached && opt_.progress)
     std::fprintf(stderr, "note: skill '%s' did not reach success %.2f within %llu steps%s\n", name.c_str(), p.success,
-                 static_cast<unsigned long long>(p.steps), p.runs.count > 1 ? " in any run" : "");
+                 static_cast<unsigned long long>(p.runs.length), p.runs.count > 1 ? " in any run" : "");
   // Not reached: the pool gets the policy that evaluated best (keep_best), or the best run
   // (restarts), when that is not the last one. Reached: the policy that reached it.
   const uint32_t last = p.runs.count > 1 ? p.runs.count : s_->epoch;

@@ -41,12 +41,12 @@ struct Trainer::State {
 
 // The pretrain section, typed (run_config.cpp has checked the ranges).
 struct PretrainParams {
-  uint64_t steps, eval_every;  // the budget of each run of a skill; steps between evaluations
+  uint64_t eval_every;         // steps between evaluations
   uint32_t episode_steps, eval_episodes, updates_per_step;
   double success;              // the target that ends a skill's training
   uint32_t confirm_episodes;   // fresh episodes that confirm a reached target (0: none)
   bool keep_best;
-  Runs runs;                   // pretrain.restarts runs of `steps` steps
+  Runs runs;                   // pretrain.restarts runs of pretrain.steps steps (the budget)
   uint32_t restart_episodes;   // the episodes a restarted skill's runs are compared on
   // pretrain.handover: per skill, the skills whose learned options hand over to it, in order.
   std::vector<std::vector<uint32_t>> handover;
