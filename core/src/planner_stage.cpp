@@ -3,9 +3,8 @@
 // surrogate reward of Eq. 4; HiLoRL). One epoch: roll out the episodes, update the planner by PPO,
 // update the options (joint), advance the planner's schedule, validate (model selection), log
 // and checkpoint.
-#include "trainer_state.hpp"
-
 #include "hilorl/core/volley.hpp"
+#include "trainer_state.hpp"
 
 namespace hilorl {
 

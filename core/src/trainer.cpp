@@ -1,6 +1,6 @@
 #include "hilorl/core/trainer.hpp"
 
-#include <cmath>
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 
