@@ -14,6 +14,7 @@ add_library(hilorl_core STATIC
   src/plugin_calls.cpp
   src/rollout.cpp
   src/run_config.cpp
+  src/episode_loop.cpp
   src/hierarchy.cpp
   src/volley.cpp
   src/ppo.cpp
