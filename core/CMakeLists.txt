@@ -14,11 +14,16 @@ add_library(hilorl_core STATIC
   src/plugin_calls.cpp
   src/rollout.cpp
   src/run_config.cpp
+  src/episode_loop.cpp
   src/hierarchy.cpp
   src/volley.cpp
   src/ppo.cpp
   src/checkpoint.cpp
   src/trainer.cpp
+  src/pretrain.cpp
+  src/planner_stage.cpp
+  src/evaluation.cpp
+  src/selection.cpp
   src/sweep.cpp
   src/hopcroft.cpp
   src/automaton.cpp
