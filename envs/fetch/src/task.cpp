@@ -539,12 +539,23 @@ std::string FetchTask::default_predicates_json() const {
   const std::string edges = "[0, 0.002, 0.004, 0.006, 0.008, 0.01, 0.012, 0.014, 0.016, 0.018, 0.02, 0.026, 1]";
   std::ostringstream s;
   s.precision(10);
+  // The finger bins are the table's for the gym's cube (half-size 0.025), moved with the cube's
+  // surface: a finger on another cube falls in the bin it would on that one (holding is 2.0-2.6 cm
+  // from the centre for the 5 cm cube, 1.0-1.6 cm for a 3 cm one), so a planner trained on one
+  // cube size reads "holding" on another. For the 5 cm cube the shift is exactly 0.
+  const double shift = half_ - 0.025;
+  std::ostringstream f;
+  f.precision(10);
+  f << "[" << std::min(0.0, shift);  // every |d| >= 0 stays inside the first bin
+  for (double e : {0.002, 0.004, 0.006, 0.008, 0.01, 0.012, 0.014, 0.016, 0.018, 0.02, 0.026}) f << ", " << e + shift;
+  f << ", 1]";
+  const std::string finger_edges = f.str();
   s << "{\"predicates\": [\n"
     << "  {\"name\": \"arm_object_dx\", \"transform\": \"x-y\", \"features\": [\"grip_x\", \"object_x\"], \"abs\": true, \"edges\": " << edges << "},\n"
     << "  {\"name\": \"arm_object_dy\", \"transform\": \"x-y\", \"features\": [\"grip_y\", \"object_y\"], \"abs\": true, \"edges\": " << edges << "},\n"
     << "  {\"name\": \"arm_object_dz\", \"transform\": \"x-y\", \"features\": [\"grip_z\", \"object_z\"], \"abs\": true, \"edges\": " << edges << "},\n"
-    << "  {\"name\": \"finger_left\", \"transform\": \"x\", \"features\": [\"finger_left\"], \"abs\": true, \"edges\": " << edges << "},\n"
-    << "  {\"name\": \"finger_right\", \"transform\": \"x\", \"features\": [\"finger_right\"], \"abs\": true, \"edges\": " << edges << "},\n"
+    << "  {\"name\": \"finger_left\", \"transform\": \"x\", \"features\": [\"finger_left\"], \"abs\": true, \"edges\": " << finger_edges << "},\n"
+    << "  {\"name\": \"finger_right\", \"transform\": \"x\", \"features\": [\"finger_right\"], \"abs\": true, \"edges\": " << finger_edges << "},\n"
     << "  {\"name\": \"object_above_lift_height\", \"transform\": \"x-y\", \"features\": [\"object_z\", \"lift_height\"], \"edges\": [\"-inf\", 0, \"inf\"]},\n"
     << "  {\"name\": \"object_goal_distance\", \"transform\": \"x\", \"features\": [\"goal_distance\"], \"edges\": [0, "
     << cfg_.distance_threshold << ", \"inf\"]}\n"
