@@ -47,8 +47,8 @@ const Row kRows[] = {
     {"fetch_pick_place_progress", "", "env.fetch_bullet", "pick_place", "progress", 200, 32, 20, 500},
     {"fetch_pick_place_progress", "env.fetch_ode", "env.fetch_ode", "pick_place", "progress", 200, 32, 20, 500},
     {"fetch_pick_place_expert", "", "env.fetch_bullet", "pick_place", "sparse", 200, 32, 20, 500},
-    {"fetch_pick_place_corner_expert", "", "env.fetch_bullet", "pick_place_corner", "sparse", 200, 32, 20, 500},
-    {"fetch_pick_lift_place_expert", "", "env.fetch_bullet", "pick_lift_place", "sparse", 200, 32, 20, 500},
+    {"fetch_pick_place_corner_expert", "", "env.fetch_bullet", "pick_place_corner", "sparse", 200, 32, 20, 500, true},
+    {"fetch_pick_lift_place_expert", "", "env.fetch_bullet", "pick_lift_place", "sparse", 200, 32, 20, 500, true},
     // The planner over perfect options (the scripted controller's phases): the options' ceiling.
     {"fetch_pick_place_scripted_options", "", "env.fetch_bullet", "pick_place", "sparse", 200, 32, 20, 500},
     {"fetch_pick_place_scripted_options", "env.fetch_ode", "env.fetch_ode", "pick_place", "sparse", 200, 32, 20, 500},
@@ -100,6 +100,21 @@ TEST(Experiments, EachResolvesToTheConfigItsRowReports) {
       EXPECT_EQ(c["predicates"][1]["id"], "predicates.fetch_expert") << where;
     }
   }
+}
+
+// A variant (the expert pack, the shaped reward) is its task's experiment but for what it varies,
+// so that its row compares with the task's row.
+TEST(Experiments, FetchVariantsDifferFromTheirTaskOnlyInWhatTheyVary) {
+  for (const char* task : {"fetch_pick_place", "fetch_pick_place_corner", "fetch_pick_lift_place"}) {
+    const json base = resolve_run_config("", experiment(task), {});
+    json expert = resolve_run_config("", experiment(std::string(task) + "_expert"), {});
+    ASSERT_EQ(expert["predicates"].size(), 2u) << task;
+    expert["predicates"].erase(1);
+    EXPECT_EQ(expert, base) << task << "_expert";
+  }
+  json shaped = resolve_run_config("", experiment("fetch_pick_place_progress"), {});
+  shaped["env"]["config"]["reward"] = "sparse";
+  EXPECT_EQ(shaped, resolve_run_config("", experiment("fetch_pick_place"), {}));
 }
 
 // One Fetch experiment on the two engines is the same run but for the engine.
