@@ -11,6 +11,6 @@ set_target_properties(hilorl_dlm_model PROPERTIES CXX_VISIBILITY_PRESET hidden V
 hilorl_add_plugin(hilorl_planner_dlm SOURCES plugin.cpp LIBRARIES hilorl_dlm_model)
 
 if(HILORL_BUILD_BENCHMARKS)
-  add_executable(bench_planner_dlm bench_dlm.cpp)
+  add_executable(bench_planner_dlm bench/bench_dlm.cpp)
   target_link_libraries(bench_planner_dlm PRIVATE hilorl_dlm_model hilorl::nn benchmark::benchmark)
 endif()
