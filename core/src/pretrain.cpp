@@ -56,7 +56,8 @@ PretrainParams PretrainParams::from(const nlohmann::json& cfg, const std::vector
                    .runs = {pc["steps"].get<uint64_t>(), pc["restarts"].get<uint32_t>()},
                    .restart_episodes = pc["restart_episodes"],
                    .handover = {},
-                   .handover_share = pc["handover_share"]};
+                   .handover_share = pc["handover_share"],
+                   .fine_tune = pc["fine_tune"]};
   // Ranges are checked with the config (run_config.cpp); these are the keys that depend on others.
   if (p.runs.count > 1 && p.keep_best)
     throw Error("config keys 'pretrain.restarts' and 'pretrain.keep_best' exclude each other: a skill keeps its best run "
@@ -86,7 +87,7 @@ void Trainer::pretrain_skill(uint32_t k) {
   const PretrainParams& p = p_->pretrain;
   Policy& policy = *h_->master().options[k];
   const std::string& name = h_->option_names()[k];
-  const std::string stage = "pretrain/" + name;
+  const std::string stage = std::string(name_of(s_->stage)) + "/" + name;  // pretrain/ or refresher/
   const auto save_policy = [&] { return policy.save(HLR_POLICY_SAVE_REPLAY); };
   const uint32_t evaluations = static_cast<uint32_t>((p.runs.length + p.eval_every - 1) / p.eval_every) * p.runs.count;
   if (p.runs.count > 1 && s_->skill_steps == 0) s_->selection.set_start(save_policy());

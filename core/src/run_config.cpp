@@ -34,7 +34,8 @@ const json& run_defaults() {
       "restarts": 1,
       "restart_episodes": 100,
       "handover": {},
-      "handover_share": 0.5
+      "handover_share": 0.5,
+      "fine_tune": false
     },
     "planner_training": {"epochs": 30, "episodes": 16, "select": {"episodes": 0, "every": 1, "by": "return", "at_most": {}, "at_least": {}, "restarts": 1}},
     "joint": {"epochs": 10, "episodes": 8, "alpha": 0.1, "updates_per_step": 1, "explore": true, "option_reward": "skill+env", "train_planner": true, "reset_replay": false,

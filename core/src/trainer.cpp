@@ -36,7 +36,7 @@ uint32_t read_state_header(sdk::Reader& r) {
 }
 
 constexpr std::pair<Stage, const char*> kStageNames[] = {
-    {Stage::pretrain, "pretrain"}, {Stage::pretrained, "pretrained"}, {Stage::finetune, "finetune"}, {Stage::planner, "planner"},
+    {Stage::pretrain, "pretrain"}, {Stage::pretrained, "pretrained"}, {Stage::finetune, "finetune"}, {Stage::refresher, "refresher"}, {Stage::planner, "planner"},
     {Stage::joint, "joint"},       {Stage::flat, "flat"},             {Stage::done, "done"}};
 
 Stage read_stage(sdk::Reader& r) {
@@ -137,6 +137,20 @@ EvalReport Trainer::run() {
   if (opt_.flat) {
     if (s_->stage == Stage::flat) train_flat();
   } else {
+    if (s_->stage == Stage::finetune) {
+      // The transferred components, before any fine-tuning (Table 5's "before").
+      EvalReport before = evaluate(opt_.config["eval"]["episodes"]);
+      write_file_atomic(opt_.out_dir + "/eval_before.json", before.to_json().dump(2) + "\n");
+      // The options' replay buffers hold the old environment's transitions: a refresher starts
+      // them empty.
+      if (p_->pretrain.fine_tune) clear_replay();
+      enter(p_->pretrain.fine_tune ? Stage::refresher : Stage::joint);
+    }
+    if (s_->stage == Stage::refresher) {
+      // Stage 1 again, from the transferred options, on the changed environment.
+      pretrain();
+      enter(Stage::joint);
+    }
     if (s_->stage == Stage::pretrain) {
       if (s_->skill == 0 && s_->skill_steps == 0 && s_->epoch == 0) save_checkpoint();
       pretrain();
@@ -144,12 +158,6 @@ EvalReport Trainer::run() {
     }
     if (opt_.pretrain_only) return EvalReport{};
     if (s_->stage == Stage::pretrained) s_->stage = Stage::planner;
-    if (s_->stage == Stage::finetune) {
-      // The transferred components, before any fine-tuning (Table 5's "before").
-      EvalReport before = evaluate(opt_.config["eval"]["episodes"]);
-      write_file_atomic(opt_.out_dir + "/eval_before.json", before.to_json().dump(2) + "\n");
-      enter(Stage::joint);
-    }
     if (s_->stage == Stage::planner) {
       train_planner(false);
       enter(opt_.no_joint ? Stage::done : Stage::joint);

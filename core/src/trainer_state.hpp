@@ -17,8 +17,9 @@ namespace hilorl {
 
 // A run's stages. pretrained: the pool is trained and the run stopped there (pretrain only);
 // finetune: the components came from another run (--from) and are evaluated before the joint
-// stage fine-tunes them; flat: the flat baseline's only stage. A checkpoint stores the name.
-enum class Stage { pretrain, pretrained, finetune, planner, joint, flat, done };
+// stage fine-tunes them; refresher: a fine-tune's options pre-train again first
+// (pretrain.fine_tune); flat: the flat baseline's only stage. A checkpoint stores the name.
+enum class Stage { pretrain, pretrained, finetune, refresher, planner, joint, flat, done };
 const char* name_of(Stage stage);
 
 // Everything the core needs to continue a run bit-for-bit (components keep their own state).
@@ -50,6 +51,7 @@ struct PretrainParams {
   // pretrain.handover: per skill, the skills whose learned options hand over to it, in order.
   std::vector<std::vector<uint32_t>> handover;
   double handover_share;
+  bool fine_tune;              // a fine-tune (--from) pre-trains its transferred options again first
   // `skills`: the hierarchy's option names (none for the flat baseline, which ignores handover).
   static PretrainParams from(const nlohmann::json& cfg, const std::vector<std::string>& skills);
 };

@@ -722,6 +722,40 @@ TEST(Loop, FineTuneFromARunWithTheDecisionsFrozen) {
   for (const auto& d : {a, b, c, bad.from_run}) fs::remove_all(d);
 }
 
+// pretrain.fine_tune: the transferred options pre-train again on the changed environment (their
+// skills' targets, from their trained state) before the joint stage; the planner stays frozen.
+// Interrupted inside that stage, the fine-tune resumes to the same numbers.
+TEST(Loop, FineTuneCanPreTrainTheTransferredOptionsAgainFirst) {
+  const std::string a = tmpdir("ftp_src"), b = tmpdir("ftp_dst"), c = tmpdir("ftp_resumed");
+  Trainer(registry(), small(a)).run();
+  const std::vector<std::string> sets = {"joint.train_planner=false", "joint.epochs=2", "env.config.radius=0.12",
+                                         "pretrain.fine_tune=true", "pretrain.steps=1000", "pretrain.eval_every=500"};
+  TrainOptions o = small(b, sets);
+  o.from_run = a;
+  Trainer(registry(), o).run();
+  const std::string csv = slurp(b + "/metrics.csv");
+  EXPECT_EQ(csv.find("\npretrain/"), std::string::npos);
+  for (const char* skill : {"go_to_a", "go_to_b"}) EXPECT_NE(csv.find(std::string("\nrefresher/") + skill + ",1,"), std::string::npos) << skill;
+  EXPECT_LT(csv.find("\nrefresher/"), csv.find("\njoint,1,"));
+  EXPECT_TRUE(fs::exists(b + "/eval_before.json"));
+  auto src = Trainer::open_run(registry(), a, 1), dst = Trainer::open_run(registry(), b, 1);
+  EXPECT_EQ(src->hierarchy().master().planner->save(), dst->hierarchy().master().planner->save()) << "the planner was not frozen";
+  // Stopped in the second skill's pre-training, then resumed: the same run.
+  std::atomic<bool> stop{false};
+  TrainOptions first = small(c, sets);
+  first.from_run = a;
+  first.interrupt = &stop;
+  first.progress = [&](const Progress& p) {
+    if (p.stage == "refresher/go_to_b") stop = true;
+  };
+  EXPECT_THROW(Trainer(registry(), first).run(), Interrupted);
+  TrainOptions rest = small(c, sets);
+  rest.resume = true;
+  Trainer(registry(), rest).run();
+  EXPECT_EQ(slurp(c + "/metrics.csv"), csv);
+  for (const auto& d : {a, b, c}) fs::remove_all(d);
+}
+
 // A pool holds the options with their replay buffers, so loading it continues exactly as the
 // run that pre-trained them: the same evaluation, with and without joint.reset_replay.
 TEST(Loop, APoolRunIsTheSameRunAsPreTrainingInProcess) {
