@@ -10,6 +10,7 @@ file(RELATIVE_PATH HILORL_LIB_TO_PLUGINS "/prefix/${CMAKE_INSTALL_LIBDIR}" "/pre
 
 add_library(hilorl_core STATIC
   src/registry.cpp
+  src/host_config.cpp
   src/components.cpp
   src/plugin_calls.cpp
   src/rollout.cpp

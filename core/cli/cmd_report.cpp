@@ -22,7 +22,7 @@ std::string write_run_report(Trainer* t, const std::string& run_dir, uint32_t fr
       // The first evaluation episode (Trainer::evaluate seeds its episodes the same way).
       in.frames = render_episode_frames(t->hierarchy(), vp, Rng::derive(t->config()["seed"], stream::kEvaluation), frames);
       if (in.frames.empty())
-        in.frames_note = "No frames: " + t->config()["env"]["id"].get<std::string>() + " cannot render (no HLR_ENV_CAN_RENDER).";
+        in.frames_note = "No frames: " + t->config()["env"]["id"].get<std::string>() + " cannot render (no hilorl.env.render-svg/1).";
     } catch (const std::exception& e) {
       in.frames_note = std::string("No frames: ") + e.what();
       std::fprintf(stderr, "hilorl report: warning: %s\n", in.frames_note.c_str());

@@ -2,6 +2,7 @@
 // semantics, the action contract (clipping, NaN / Inf rejection), skills, save / restore,
 // isolation between instances and two instances on two threads.
 #include <algorithm>
+#include <cstddef>
 #include <cstring>
 #include <set>
 #include <thread>
@@ -100,7 +101,10 @@ void compare_logs(const std::vector<double>& a, const std::vector<double>& b, co
 
 void check_spec(Context& ctx) {
   auto env = make_env(ctx);
-  const hlr_env_spec& s = env->spec();
+  // The plugin's own spec: the wrapper's copy has the ABI 1.1 capability fields cleared.
+  hlr_env_spec s{};
+  s.struct_size = sizeof s;
+  expect(env->api()->get_spec(env->self(), &s) == HLR_OK, "get_spec failed" + err_of(*env));
   std::vector<std::string> p;
   expect(s.struct_size >= sizeof(hlr_env_spec) || s.struct_size == 0,
          "get_spec wrote struct_size " + std::to_string(s.struct_size));
@@ -133,13 +137,20 @@ void check_spec(Context& ctx) {
   }
   if (s.success_metric != UINT32_MAX && s.success_metric >= s.metric_count)
     p.push_back("success_metric " + std::to_string(s.success_metric) + " >= metric_count " + std::to_string(s.metric_count));
-  if (s.skill_count && !s.skills) p.push_back("skill_count > 0 but skills is NULL");
-  if (s.flags & ~(HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | HLR_ENV_HAS_INITIATION)) p.push_back("unknown flag bits " + std::to_string(s.flags));
-  if (s.default_predicates_json) {
+  if (env->capabilities().extensions) {
+    // With get_extension the ABI 1.1 fields are left empty (env.h): the host ignores them.
+    if (s.flags || s.skill_count || s.skills || s.default_predicates_json)
+      p.push_back("has get_extension but also fills the ABI 1.1 fields flags / skill_count / skills / default_predicates_json");
+  } else if (s.flags & ~(HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | HLR_ENV_HAS_INITIATION)) {
+    p.push_back("unknown flag bits " + std::to_string(s.flags));
+  }
+  std::set<std::string> hinted;
+  for (const PredicateHint& h : env->predicate_hints()) {
+    if (!hinted.insert(h.component).second) p.push_back("two predicate hints for " + h.component);
     try {
-      if (!nlohmann::json::parse(s.default_predicates_json).is_object()) p.push_back("default_predicates_json is not an object");
+      if (!nlohmann::json::parse(h.config_json).is_object()) p.push_back("the predicate hint for " + h.component + " is not a JSON object");
     } catch (const std::exception& e) {
-      p.push_back(std::string("default_predicates_json is not valid JSON: ") + e.what());
+      p.push_back("the predicate hint for " + h.component + " is not valid JSON: " + e.what());
     }
   }
   expect(p.empty(), [&] {
@@ -154,6 +165,54 @@ void check_spec(Context& ctx) {
   expect(again.observation.dim == s.observation.dim && again.action.dim == s.action.dim &&
              again.max_episode_steps == s.max_episode_steps && again.metric_count == s.metric_count,
          "get_spec changed between calls");
+}
+
+// Writes an entry with a caller's struct_size smaller than the plugin's: no byte past it may change.
+template <class S, class F>
+void check_sized_write(const std::string& what, F&& fill) {
+  struct {
+    S entry;
+    unsigned char tail[16];
+  } buf;
+  std::memset(static_cast<void*>(&buf), 0x5a, sizeof buf);
+  const uint32_t older = static_cast<uint32_t>(offsetof(S, struct_size) + sizeof(uint32_t) + sizeof(void*));
+  buf.entry.struct_size = older;
+  expect(fill(&buf.entry) == HLR_OK, what + " failed with a caller's struct_size of " + std::to_string(older));
+  const auto* bytes = reinterpret_cast<const unsigned char*>(&buf);
+  for (size_t i = older; i < sizeof buf; ++i)
+    expect(bytes[i] == 0x5a, what + " wrote past the caller's struct_size of " + std::to_string(older) + " (byte " + std::to_string(i) + ")");
+}
+
+void check_extensions(Context& ctx) {
+  auto env = make_env(ctx);  // the wrapper refuses an extension that is incomplete or too small
+  if (!env->capabilities().extensions)
+    skip("built for ABI 1.0 / 1.1 (no get_extension): the host reads the capabilities from the spec flags and slots");
+  const auto get = env->api()->get_extension;
+  for (const char* id : {"", "hilorl.env.skills", "hilorl.env.skills/0", "hilorl.env.skills/999", "hilorl.env.state/1 ",
+                         "HILORL.ENV.STATE/1", "hilorl.env.unknown/1", HLR_EXT_HOST_CONFIG})
+    expect(get(env->self(), id) == nullptr,
+           "get_extension(\"" + std::string(id) + "\") returned an extension for an id it cannot know (expected NULL)");
+  std::string offered;
+  for (const char* id : {HLR_EXT_ENV_SKILLS, HLR_EXT_ENV_INITIATION, HLR_EXT_ENV_STATE, HLR_EXT_ENV_RENDER_SVG,
+                         HLR_EXT_ENV_PREDICATE_HINTS}) {
+    const void* e = get(env->self(), id);
+    expect(e == get(env->self(), id), std::string("get_extension(\"") + id + "\") returned another struct on a second call");
+    if (e) offered += std::string(offered.empty() ? "" : ", ") + id;
+  }
+  if (const auto* e = static_cast<const hlr_env_skills*>(get(env->self(), HLR_EXT_ENV_SKILLS))) {
+    hlr_skill_info info{};
+    info.struct_size = sizeof info;
+    expect(e->info(env->self(), e->count(env->self()), &info) != HLR_OK, "skills.info with an index out of range returned HLR_OK");
+    check_sized_write<hlr_skill_info>("skills.info(0)", [&](hlr_skill_info* out) { return e->info(env->self(), 0, out); });
+  }
+  if (const auto* e = static_cast<const hlr_env_predicate_hints*>(get(env->self(), HLR_EXT_ENV_PREDICATE_HINTS))) {
+    const uint32_t n = e->count(env->self());
+    hlr_predicate_hint h{};
+    h.struct_size = sizeof h;
+    expect(e->get(env->self(), n, &h) != HLR_OK, "predicate_hints.get with an index out of range returned HLR_OK");
+    if (n) check_sized_write<hlr_predicate_hint>("predicate_hints.get(0)", [&](hlr_predicate_hint* out) { return e->get(env->self(), 0, out); });
+  }
+  ctx.note = offered.empty() ? "no extensions" : offered;
 }
 
 void check_determinism(Context& ctx) {
@@ -325,25 +384,23 @@ void check_actions(Context& ctx) {
 void check_skills(Context& ctx) {
   auto env = make_env(ctx), twin = make_env(ctx);
   const hlr_env_spec& s = env->spec();
+  const EnvCapabilities& caps = env->capabilities();
+  const uint32_t count = env->skill_count();
+  if (count == 0) skip("the environment declares no skills");
   std::vector<double> obs(env->obs_dim()), o2(env->obs_dim()), act(env->act_dim());
-  hlr_status st = env->api()->skill_reset(env->self(), s.skill_count, 1, obs.data());
-  expect(st != HLR_OK, "skill_reset(" + std::to_string(s.skill_count) + ") with " + std::to_string(s.skill_count) +
+  hlr_status st = caps.skill_reset(env->self(), count, 1, obs.data());
+  expect(st != HLR_OK, "skill_reset(" + std::to_string(count) + ") with " + std::to_string(count) +
                            " skills returned HLR_OK (expected an error)");
   double rew = 0;
   uint32_t done = 0;
-  if (s.skill_count == 0) {
-    skip("the environment declares no skills (out-of-range skill_reset is an error, as required)");
-  }
   std::set<std::string> names;
   Rng r = ctx.rng("env.skills");
-  for (uint32_t k = 0; k < s.skill_count; ++k) {
-    const hlr_skill_info& info = s.skills[k];
-    std::string who = "skill " + std::to_string(k);
-    expect(info.name && *info.name, who + " has no name");
-    who += " (" + std::string(info.name) + ")";
-    expect(names.insert(info.name).second, who + ": the name repeats");
+  for (uint32_t k = 0; k < count; ++k) {
+    const std::string& name = env->skill_names()[k];  // the wrapper refuses a skill without a name
+    const std::string who = "skill " + std::to_string(k) + " (" + name + ")";
+    expect(names.insert(name).second, who + ": the name repeats");
     uint64_t seed = r.next() % 1000000;
-    st = env->api()->skill_reset(env->self(), k, seed, obs.data());
+    st = caps.skill_reset(env->self(), k, seed, obs.data());
     expect(st == HLR_OK, who + ": skill_reset failed with " + status_text(st) + err_of(*env));
     check_obs(s.observation, obs.data(), who + ": skill_reset");
     twin->skill_reset(k, seed, o2.data());
@@ -355,7 +412,7 @@ void check_skills(Context& ctx) {
       check_obs(s.observation, obs.data(), who + ": step " + std::to_string(t));
       double rb = 0;
       uint32_t db = 0;
-      st = env->api()->skill_status(env->self(), k, &rew, &done);
+      st = caps.skill_status(env->self(), k, &rew, &done);
       expect(st == HLR_OK, who + ": skill_status failed with " + status_text(st) + err_of(*env));
       twin->skill_status(k, &rb, &db);
       expect(std::isfinite(rew), who + ": skill reward is " + fmt(rew) + " at step " + std::to_string(t) + ctx.seed_note());
@@ -365,17 +422,19 @@ void check_skills(Context& ctx) {
       if (a.terminated || a.truncated || b.terminated || b.truncated || done) break;
     }
   }
-  st = env->api()->skill_status(env->self(), s.skill_count, &rew, &done);
+  st = caps.skill_status(env->self(), count, &rew, &done);
   expect(st != HLR_OK, "skill_status with an out-of-range skill returned HLR_OK");
 }
 
 void check_initiation(Context& ctx) {
-  auto env = make_env(ctx), twin = make_env(ctx);  // the wrapper rejects the flag without the function
+  auto env = make_env(ctx), twin = make_env(ctx);  // the wrapper rejects a declaration without the function
   const hlr_env_spec& s = env->spec();
+  const uint32_t count = env->skill_count();
   if (!env->has_initiation()) skip("the environment declares no initiation sets (every skill is available everywhere)");
+  const auto available = env->capabilities().skill_available;
   std::vector<double> obs(env->obs_dim()), o2(env->obs_dim()), act(env->act_dim());
-  std::vector<uint32_t> a(s.skill_count), b(s.skill_count);
-  std::vector<uint32_t> seen(s.skill_count, 0);
+  std::vector<uint32_t> a(count), b(count);
+  std::vector<uint32_t> seen(count, 0);
   Rng r = ctx.rng("env.initiation");
   const uint32_t episodes = 3, n = std::min<uint32_t>(ctx.opt.max_steps, 60);
   for (uint32_t e = 0; e < episodes; ++e) {
@@ -385,11 +444,11 @@ void check_initiation(Context& ctx) {
     for (uint32_t t = 0; t <= n; ++t) {
       const std::string at = "episode " + std::to_string(e) + ", step " + std::to_string(t) + ctx.seed_note();
       std::fill(a.begin(), a.end(), 7u);
-      hlr_status st = env->api()->skill_available(env->self(), a.data());
+      hlr_status st = available(env->self(), a.data());
       expect(st == HLR_OK, "skill_available failed with " + status_text(st) + err_of(*env) + " at " + at);
-      twin->api()->skill_available(twin->self(), b.data());
+      available(twin->self(), b.data());
       uint32_t any = 0;
-      for (uint32_t k = 0; k < s.skill_count; ++k) {
+      for (uint32_t k = 0; k < count; ++k) {
         expect(a[k] <= 1, "skill_available wrote " + std::to_string(a[k]) + " for skill " + std::to_string(k) + " (expected 0 or 1) at " + at);
         any += a[k];
         seen[k] += a[k];
@@ -404,20 +463,21 @@ void check_initiation(Context& ctx) {
     }
   }
   std::string never;
-  for (uint32_t k = 0; k < s.skill_count; ++k)
-    if (!seen[k]) never += std::string(s.skills[k].name) + ", ";
+  for (uint32_t k = 0; k < count; ++k)
+    if (!seen[k]) never += env->skill_names()[k] + ", ";
   if (!never.empty()) warn("never available on these random episodes: " + never.substr(0, never.size() - 2));
 }
 
 std::vector<uint8_t> save_blob(Env& e, const std::string& what) {
   uint64_t size = 0;
-  hlr_status st = e.api()->save_state(e.self(), nullptr, 0, &size);
+  const auto save = e.capabilities().save_state;
+  hlr_status st = save(e.self(), nullptr, 0, &size);
   expect(st == HLR_ERR_BUFFER_TOO_SMALL || (st == HLR_OK && size == 0),
          what + ": save_state(NULL, 0) returned " + status_text(st) + " (expected HLR_ERR_BUFFER_TOO_SMALL and the size)" + err_of(e));
   expect(size > 0, what + ": save_state reported a size of 0");
   std::vector<uint8_t> blob(size);
   uint64_t got = 0;
-  st = e.api()->save_state(e.self(), blob.data(), blob.size(), &got);
+  st = save(e.self(), blob.data(), blob.size(), &got);
   expect(st == HLR_OK, what + ": save_state failed with " + status_text(st) + err_of(e));
   expect(got == size, what + ": save_state wrote " + std::to_string(got) + " bytes after announcing " + std::to_string(size));
   return blob;
@@ -429,12 +489,14 @@ void check_render(Context& ctx) {
   Rng r = ctx.rng("env.render");
   uint64_t seed = r.next() % 1000000;
   env->reset(seed, obs.data());
-  const auto render = env->api()->render_svg;
-  if (!env->can_render()) {
+  const auto render = env->capabilities().render_svg;
+  if (!render) {
+    // An ABI 1.1 plugin may have the slot without the flag (a 1.2 plugin has no such slot).
+    const auto slot = env->capabilities().extensions ? nullptr : env->api()->render_svg;
     uint64_t size = 0;
-    hlr_status st = render ? render(env->self(), nullptr, 0, &size) : HLR_ERR_UNSUPPORTED;
+    hlr_status st = slot ? slot(env->self(), nullptr, 0, &size) : HLR_ERR_UNSUPPORTED;
     if (st == HLR_OK || st == HLR_ERR_BUFFER_TOO_SMALL) warn("render_svg works but HLR_ENV_CAN_RENDER is not announced");
-    skip("the environment does not announce HLR_ENV_CAN_RENDER");
+    skip("the environment does not render (no " HLR_EXT_ENV_RENDER_SVG ")");
   }
   // A frame mid-episode, as the run report renders them.
   std::vector<double> act(env->act_dim());
@@ -464,13 +526,14 @@ void check_render(Context& ctx) {
 
 void check_save_restore(Context& ctx) {
   auto a = make_env(ctx);
-  if (!(a->spec().flags & HLR_ENV_CAN_SAVE)) {
+  if (!a->can_save()) {
+    const auto slot = a->capabilities().extensions ? nullptr : a->api()->save_state;
     uint64_t size = 0;
     std::vector<double> obs(a->obs_dim());
     a->reset(1, obs.data());
-    hlr_status st = a->api()->save_state ? a->api()->save_state(a->self(), nullptr, 0, &size) : HLR_ERR_UNSUPPORTED;
+    hlr_status st = slot ? slot(a->self(), nullptr, 0, &size) : HLR_ERR_UNSUPPORTED;
     if (st == HLR_OK || st == HLR_ERR_BUFFER_TOO_SMALL) warn("save_state works but HLR_ENV_CAN_SAVE is not announced");
-    skip("the environment does not announce HLR_ENV_CAN_SAVE");
+    skip("the environment cannot save its state (no " HLR_EXT_ENV_STATE ")");
   }
   Rng r = ctx.rng("env.save_restore");
   uint64_t seed = r.next() % 1000000, act_seed = r.next();
@@ -497,7 +560,8 @@ void check_save_restore(Context& ctx) {
   auto b = make_env(ctx);
   std::vector<double> obs(b->obs_dim());
   b->reset(seed + 1, obs.data());
-  hlr_status st = b->api()->restore_state(b->self(), blob.data(), blob.size());
+  const auto restore = b->capabilities().restore_state;
+  hlr_status st = restore(b->self(), blob.data(), blob.size());
   expect(st == HLR_OK, "restore_state into a fresh instance failed with " + status_text(st) + err_of(*b));
   std::vector<uint8_t> again = save_blob(*b, "after restore");
   expect(again == blob, "re-saving right after restore_state gives a different blob (" + std::to_string(again.size()) + " vs " +
@@ -524,7 +588,7 @@ void check_save_restore(Context& ctx) {
   for (const Bad& bad : {Bad{&one, 0, "an empty blob", true}, Bad{blob.data(), blob.size() / 2, "a blob cut in half", true},
                          Bad{blob.data(), blob.size() - 1, "a blob missing its last byte", true},
                          Bad{junk.data(), junk.size(), "a random blob of the right size", false}}) {
-    st = b->api()->restore_state(b->self(), bad.p, bad.n);
+    st = restore(b->self(), bad.p, bad.n);
     if (st == HLR_OK) {
       if (bad.required) fail("restore_state accepted " + bad.what);
       note += "restore_state accepted " + bad.what + "; ";
@@ -619,7 +683,8 @@ void check_threads(Context& ctx) {
 
 void add_env_checks(std::vector<Check>& out) {
   const uint32_t E = HLR_KIND_ENV;
-  out.push_back({"env.spec", E, "spaces non-empty with low <= high and unique names; metrics, skills, flags and default predicates valid", check_spec});
+  out.push_back({"env.spec", E, "spaces non-empty with low <= high and unique names; metrics, flags and predicate hints valid; no 1.1 fields beside get_extension", check_spec});
+  out.push_back({"env.extensions", E, "get_extension: unknown ids give NULL; offered extensions complete, stable, bounds-checked, within the caller's struct_size", check_extensions});
   out.push_back({"env.determinism", E, "same seed and actions give bit-identical episodes (same or fresh instance); other seeds differ", check_determinism});
   out.push_back({"env.values", E, "observations finite and within bounds, rewards and metrics finite, flags 0/1", check_values});
   out.push_back({"env.episode", E, "step before reset / after the end is HLR_ERR_STATE; truncated exactly at max_episode_steps", check_episode});
@@ -627,7 +692,7 @@ void add_env_checks(std::vector<Check>& out) {
   out.push_back({"env.skills", E, "skills named uniquely; skill_reset/skill_status seeded, finite, consistent; bad indices are errors", check_skills});
   out.push_back({"env.initiation", E, "skill_available (if declared): 0/1 per skill, at least one available, seeded and consistent", check_initiation});
   out.push_back({"env.save_restore", E, "save/restore round trip: same future, byte-identical re-save; empty/truncated blobs rejected", check_save_restore});
-  out.push_back({"env.render", E, "render_svg (if HLR_ENV_CAN_RENDER): two-call idiom, no overrun, an SVG document", check_render});
+  out.push_back({"env.render", E, "render_svg (if offered): two-call idiom, no overrun, an SVG document", check_render});
   out.push_back({"env.isolation", E, "interleaved instances behave as if alone (no shared state)", check_isolation});
   out.push_back({"env.threads", E, "two instances on two threads give the same episodes as alone", check_threads});
 }

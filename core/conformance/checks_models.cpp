@@ -62,24 +62,23 @@ PredSetup pred_setup(Context& ctx) {
       return false;
     }
   };
-  const bool is_interval = ctx.id() == "predicates.interval";
   PredSetup out;
   if (!ctx.opt.env.empty()) {
     auto env = named_env(ctx, src);
     std::string cfg = ctx.opt.config;
-    if (cfg == "{}" && is_interval && env->spec().default_predicates_json) cfg = env->spec().default_predicates_json;
+    if (const std::string* hint = env->predicate_hint(ctx.id()); cfg == "{}" && hint) cfg = *hint;
     if (attempt(copy_box(env->spec().observation), cfg, ctx.opt.env + "'s observation space", out)) return out;
     fail("bind to " + ctx.opt.env + "'s observation space failed: " + tried.back());
   }
   if (attempt(synthetic_box(8, -1, 1, "x"), ctx.opt.config, "a synthetic box x0..x7 in [-1, 1]", out)) return out;
-  // Each environment's own space, with its default predicates for the interval generator.
+  // Each environment's own space, with its hinted config for this generator.
   for (const ComponentRecord* rec : src.envs(ctx)) {
     try {
       Environment env(*rec, "{}", default_host());
       std::string id = rec->component->id;
-      const char* dp = env.spec().default_predicates_json;
-      if (ctx.opt.config == "{}" && dp && is_interval) {
-        if (attempt(copy_box(env.spec().observation), dp, id + "'s observation space and default predicates", out)) return out;
+      const std::string* hint = env.predicate_hint(ctx.id());
+      if (ctx.opt.config == "{}" && hint) {
+        if (attempt(copy_box(env.spec().observation), *hint, id + "'s observation space and default predicates", out)) return out;
       } else if (attempt(copy_box(env.spec().observation), ctx.opt.config, id + "'s observation space", out)) {
         return out;
       }
@@ -241,7 +240,6 @@ void check_pred_range(Context& ctx) {
   } else {
     envs = src.envs(ctx);
   }
-  const bool is_interval = ctx.id() == "predicates.interval";
   std::string used;
   size_t total = 0;
   for (const ComponentRecord* rec : envs) {
@@ -252,7 +250,7 @@ void check_pred_range(Context& ctx) {
     try {
       env = std::make_unique<Environment>(*rec, ctx.opt.env.empty() ? "{}" : ctx.opt.env_config, default_host());
       std::string cfg = ctx.opt.config;
-      if (cfg == "{}" && is_interval && env->spec().default_predicates_json) cfg = env->spec().default_predicates_json;
+      if (const std::string* hint = env->predicate_hint(ctx.id()); cfg == "{}" && hint) cfg = *hint;
       space = copy_box(env->spec().observation);
       hlr_box sb = space.view();
       h = std::make_unique<PredicateGenerator>(*ctx.record, cfg, default_host(), sb);

@@ -79,16 +79,147 @@ Environment::Environment(const ComponentRecord& rec, const std::string& config_j
   call("get_spec", [&] { return api_->get_spec(self_, &spec_); });
   if (spec_.observation.dim == 0 || spec_.action.dim == 0)
     throw Error(id_ + ": observation and action spaces must not be empty");
-  // A capability flag promises its functions (env.h): refuse the flag without them here, so no
-  // caller ever follows a NULL pointer.
-  if (can_save() && (!api_->save_state || !api_->restore_state))
-    throw Error(id_ + ": declares HLR_ENV_CAN_SAVE but save_state or restore_state is NULL");
-  if (can_render() && !api_->render_svg) throw Error(id_ + ": declares HLR_ENV_CAN_RENDER but render_svg is NULL");
-  if (has_initiation()) {
+  const bool extensions =
+      api_->struct_size >= offsetof(hlr_env_api, get_extension) + sizeof(api_->get_extension) && api_->get_extension;
+  if (extensions)
+    read_extensions();
+  else
+    read_abi_1_1();
+  // Nothing above the wrapper reads the 1.1 way: one source of truth, whichever ABI built the plugin.
+  spec_.flags = 0;
+  spec_.skill_count = 0;
+  spec_.skills = nullptr;
+  spec_.default_predicates_json = nullptr;
+}
+
+namespace {
+
+// Fields appended to an extension in a later version are read only when struct_size covers them;
+// version 1 must be whole.
+template <class Ext>
+void check_size(const Ext* ext, const std::string& who, const char* id) {
+  if (ext->struct_size < sizeof(Ext))
+    throw Error(who + ": extension '" + id + "' has struct_size " + std::to_string(ext->struct_size) + ", less than the " +
+                std::to_string(sizeof(Ext)) + " bytes of its version 1");
+}
+
+void require_fn(const void* fn, const std::string& who, const char* id, const char* name) {
+  if (!fn) throw Error(who + ": extension '" + std::string(id) + "' is incomplete: its " + name + " is NULL");
+}
+
+}  // namespace
+
+void Environment::read_extensions() {
+  caps_.extensions = true;
+  auto get = [&](const char* id) {
+    PluginCall in(id_.c_str(), "get_extension");
+    return api_->get_extension(self_, id);
+  };
+  if (const auto* e = static_cast<const hlr_env_skills*>(get(HLR_EXT_ENV_SKILLS))) {
+    check_size(e, id_, HLR_EXT_ENV_SKILLS);
+    require_fn(reinterpret_cast<const void*>(e->count), id_, HLR_EXT_ENV_SKILLS, "count");
+    require_fn(reinterpret_cast<const void*>(e->info), id_, HLR_EXT_ENV_SKILLS, "info");
+    require_fn(reinterpret_cast<const void*>(e->reset), id_, HLR_EXT_ENV_SKILLS, "reset");
+    require_fn(reinterpret_cast<const void*>(e->status), id_, HLR_EXT_ENV_SKILLS, "status");
+    uint32_t n;
+    {
+      PluginCall in(id_.c_str(), "skills.count");
+      n = e->count(self_);
+    }
+    if (n == 0) throw Error(id_ + ": extension '" HLR_EXT_ENV_SKILLS "' offers 0 skills (offer none instead)");
+    for (uint32_t k = 0; k < n; ++k) {
+      hlr_skill_info info{};
+      info.struct_size = sizeof info;
+      call("skills.info", [&] { return e->info(self_, k, &info); });
+      add_skill(k, info);
+    }
+    caps_.skill_reset = e->reset;
+    caps_.skill_status = e->status;
+  }
+  if (const auto* e = static_cast<const hlr_env_initiation*>(get(HLR_EXT_ENV_INITIATION))) {
+    check_size(e, id_, HLR_EXT_ENV_INITIATION);
+    require_fn(reinterpret_cast<const void*>(e->available), id_, HLR_EXT_ENV_INITIATION, "available");
+    if (caps_.skill_names.empty())
+      throw Error(id_ + ": extension '" HLR_EXT_ENV_INITIATION "' without '" HLR_EXT_ENV_SKILLS "' (initiation sets of no skills)");
+    caps_.skill_available = e->available;
+  }
+  if (const auto* e = static_cast<const hlr_env_state*>(get(HLR_EXT_ENV_STATE))) {
+    check_size(e, id_, HLR_EXT_ENV_STATE);
+    require_fn(reinterpret_cast<const void*>(e->save), id_, HLR_EXT_ENV_STATE, "save");
+    require_fn(reinterpret_cast<const void*>(e->restore), id_, HLR_EXT_ENV_STATE, "restore");
+    caps_.save_state = e->save;
+    caps_.restore_state = e->restore;
+  }
+  if (const auto* e = static_cast<const hlr_env_render_svg*>(get(HLR_EXT_ENV_RENDER_SVG))) {
+    check_size(e, id_, HLR_EXT_ENV_RENDER_SVG);
+    require_fn(reinterpret_cast<const void*>(e->render), id_, HLR_EXT_ENV_RENDER_SVG, "render");
+    caps_.render_svg = e->render;
+  }
+  if (const auto* e = static_cast<const hlr_env_predicate_hints*>(get(HLR_EXT_ENV_PREDICATE_HINTS))) {
+    check_size(e, id_, HLR_EXT_ENV_PREDICATE_HINTS);
+    require_fn(reinterpret_cast<const void*>(e->count), id_, HLR_EXT_ENV_PREDICATE_HINTS, "count");
+    require_fn(reinterpret_cast<const void*>(e->get), id_, HLR_EXT_ENV_PREDICATE_HINTS, "get");
+    uint32_t n;
+    {
+      PluginCall in(id_.c_str(), "predicate_hints.count");
+      n = e->count(self_);
+    }
+    for (uint32_t i = 0; i < n; ++i) {
+      hlr_predicate_hint h{};
+      h.struct_size = sizeof h;
+      call("predicate_hints.get", [&] { return e->get(self_, i, &h); });
+      if (!h.component || !*h.component || !h.config_json)
+        throw Error(id_ + ": predicate hint " + std::to_string(i) + " has no component id or a NULL config");
+      caps_.predicate_hints.push_back({h.component, h.config_json});
+    }
+  }
+}
+
+void Environment::read_abi_1_1() {
+  // A flag promises its functions (env.h): refuse the flag without them here, so no caller ever
+  // follows a NULL pointer.
+  const uint32_t flags = spec_.flags;
+  if (spec_.skill_count) {
+    if (!spec_.skills) throw Error(id_ + ": skill_count is " + std::to_string(spec_.skill_count) + " but skills is NULL");
+    if (!api_->skill_reset || !api_->skill_status)
+      throw Error(id_ + ": declares " + std::to_string(spec_.skill_count) + " skills but skill_reset or skill_status is NULL");
+    for (uint32_t k = 0; k < spec_.skill_count; ++k) {
+      add_skill(k, spec_.skills[k]);
+    }
+    caps_.skill_reset = api_->skill_reset;
+    caps_.skill_status = api_->skill_status;
+  }
+  if (flags & HLR_ENV_CAN_SAVE) {
+    if (!api_->save_state || !api_->restore_state)
+      throw Error(id_ + ": declares HLR_ENV_CAN_SAVE but save_state or restore_state is NULL");
+    caps_.save_state = api_->save_state;
+    caps_.restore_state = api_->restore_state;
+  }
+  if (flags & HLR_ENV_CAN_RENDER) {
+    if (!api_->render_svg) throw Error(id_ + ": declares HLR_ENV_CAN_RENDER but render_svg is NULL");
+    caps_.render_svg = api_->render_svg;
+  }
+  if (flags & HLR_ENV_HAS_INITIATION) {
     const bool present = api_->struct_size >= offsetof(hlr_env_api, skill_available) + sizeof(api_->skill_available) &&
                          api_->skill_available != nullptr;
     if (!present) throw Error(id_ + ": declares HLR_ENV_HAS_INITIATION but has no skill_available (built for ABI 1.0?)");
+    if (caps_.skill_names.empty()) throw Error(id_ + ": declares HLR_ENV_HAS_INITIATION without skills");
+    caps_.skill_available = api_->skill_available;
   }
+  // In 1.1 the default predicates were predicates.interval's config by definition.
+  if (spec_.default_predicates_json) caps_.predicate_hints.push_back({"predicates.interval", spec_.default_predicates_json});
+}
+
+void Environment::add_skill(uint32_t k, const hlr_skill_info& info) {
+  if (!info.name || !*info.name) throw Error(id_ + ": skill " + std::to_string(k) + " has no name");
+  caps_.skill_names.emplace_back(info.name);
+  caps_.skill_descriptions.emplace_back(info.description ? info.description : "");
+}
+
+const std::string* Environment::predicate_hint(const std::string& component) const {
+  for (const PredicateHint& h : caps_.predicate_hints)
+    if (h.component == component) return &h.config_json;
+  return nullptr;
 }
 
 void Environment::check_observation(const char* what, const double* obs) const {
@@ -117,7 +248,8 @@ void Environment::skill_reset(uint32_t skill, uint64_t seed, double* obs) {
   r.episode.store(seed, std::memory_order_relaxed);
   r.step.store(0, std::memory_order_relaxed);
   r.in_episode.store(true, std::memory_order_relaxed);
-  call("skill_reset", [&] { return api_->skill_reset(self_, skill, seed, obs); });
+  if (!caps_.skill_reset) throw Error(id_ + ": skill_reset: the environment has no skills");
+  call("skill_reset", [&] { return caps_.skill_reset(self_, skill, seed, obs); });
   check_observation("skill_reset", obs);
 }
 
@@ -132,19 +264,21 @@ hlr_step_result Environment::step(const double* action, double* obs) {
 }
 
 void Environment::skill_status(uint32_t skill, double* reward, uint32_t* done) {
-  call("skill_status", [&] { return api_->skill_status(self_, skill, reward, done); });
+  if (!caps_.skill_status) throw Error(id_ + ": skill_status: the environment has no skills");
+  call("skill_status", [&] { return caps_.skill_status(self_, skill, reward, done); });
   if (output_checks() && !std::isfinite(*reward))
     bad_output("skill_status", "skill " + std::to_string(skill) + " reward " + number(*reward) + ", not a finite number");
 }
 
 void Environment::skill_available(uint32_t* out) {
+  const uint32_t n = skill_count();
   if (!has_initiation()) {
-    std::fill(out, out + spec_.skill_count, 1u);
+    std::fill(out, out + n, 1u);
     return;
   }
-  call("skill_available", [&] { return api_->skill_available(self_, out); });
+  call("skill_available", [&] { return caps_.skill_available(self_, out); });
   bool any = false;
-  for (uint32_t k = 0; k < spec_.skill_count; ++k) {
+  for (uint32_t k = 0; k < n; ++k) {
     if (out[k] > 1) throw Error(id_ + ": skill_available wrote " + std::to_string(out[k]) + " for skill " + std::to_string(k) + " (expected 0 or 1)");
     any = any || out[k];
   }
@@ -157,28 +291,20 @@ std::vector<std::string> Environment::metric_names() const {
   return out;
 }
 
-std::vector<std::string> Environment::skill_names() const {
-  std::vector<std::string> out;
-  for (uint32_t i = 0; i < spec_.skill_count; ++i) out.emplace_back(spec_.skills[i].name);
-  return out;
-}
-
 std::vector<uint8_t> Environment::save_state() const {
-  if (!api_->save_state) throw Error(id_ + ": save_state is NULL (the environment does not declare HLR_ENV_CAN_SAVE)");
-  return read_blob("save_state", [&](uint8_t* b, uint64_t cap, uint64_t* size) {
-    return api_->save_state(self_, b, cap, size);
-  });
+  if (!can_save()) throw Error(id_ + ": save_state: the environment cannot save its state (no " HLR_EXT_ENV_STATE ")");
+  return read_blob("save_state", [&](uint8_t* b, uint64_t cap, uint64_t* size) { return caps_.save_state(self_, b, cap, size); });
 }
 
 void Environment::restore_state(const std::vector<uint8_t>& blob) {
-  if (!api_->restore_state) throw Error(id_ + ": restore_state is NULL (the environment does not declare HLR_ENV_CAN_SAVE)");
-  call("restore_state", [&] { return api_->restore_state(self_, blob.data(), blob.size()); });
+  if (!can_save()) throw Error(id_ + ": restore_state: the environment cannot save its state (no " HLR_EXT_ENV_STATE ")");
+  call("restore_state", [&] { return caps_.restore_state(self_, blob.data(), blob.size()); });
 }
 
 std::string Environment::render_svg() const {
-  if (!api_->render_svg) throw Error(id_ + ": render_svg is NULL (the environment does not declare HLR_ENV_CAN_RENDER)");
+  if (!can_render()) throw Error(id_ + ": render_svg: the environment cannot render (no " HLR_EXT_ENV_RENDER_SVG ")");
   std::vector<uint8_t> b = read_blob("render_svg", [&](uint8_t* buf, uint64_t cap, uint64_t* size) {
-    return api_->render_svg(self_, reinterpret_cast<char*>(buf), cap, size);
+    return caps_.render_svg(self_, reinterpret_cast<char*>(buf), cap, size);
   });
   return std::string(b.begin(), std::find(b.begin(), b.end(), uint8_t(0)));
 }

@@ -45,18 +45,21 @@ std::unique_ptr<Worker> Hierarchy::make_worker(const Registry& reg, const nlohma
   auto w = std::make_unique<Worker>();
   w->env = std::make_unique<Environment>(reg.get(cfg["env"]["id"], HLR_KIND_ENV), cfg["env"]["config"].dump(), host);
   const hlr_env_spec& spec = w->env->spec();
+  const uint32_t skill_count = w->env->skill_count();
   if (!with_planner) return w;  // the flat baseline acts on the environment alone
-  if (spec.skill_count == 0)
+  if (skill_count == 0)
     throw Error(w->env->id() + " has no skills: the hierarchy needs one option per skill (--flat trains without)");
-  if (spec.skill_count > stream::kMaxSkills)
-    throw Error(w->env->id() + " has " + std::to_string(spec.skill_count) + " skills; the hierarchy's seed streams are laid out for at most " +
+  if (skill_count > stream::kMaxSkills)
+    throw Error(w->env->id() + " has " + std::to_string(skill_count) + " skills; the hierarchy's seed streams are laid out for at most " +
                 std::to_string(stream::kMaxSkills) + " (core/include/hilorl/core/seed_streams.hpp)");
   for (const auto& p : cfg["predicates"]) {
     std::string pcfg;
     if (p["config"].is_string() && p["config"] == "env-default") {
-      if (!spec.default_predicates_json)
-        throw Error("predicates: " + w->env->id() + " has no default predicate configuration; give 'config' explicitly");
-      pcfg = spec.default_predicates_json;
+      const std::string* hint = w->env->predicate_hint(p["id"].get<std::string>());
+      if (!hint)
+        throw Error("predicates: " + w->env->id() + " has no default configuration for " + p["id"].get<std::string>() +
+                    "; give 'config' explicitly");
+      pcfg = *hint;
     } else {
       pcfg = p["config"].dump();
     }
@@ -66,9 +69,9 @@ std::unique_ptr<Worker> Hierarchy::make_worker(const Registry& reg, const nlohma
   for (auto& g : w->generators) n_preds += g->count();
   if (n_preds == 0) throw Error("predicates: the generators produce no predicates");
   w->planner = std::make_unique<Planner>(reg.get(cfg["planner"]["id"], HLR_KIND_PLANNER), cfg["planner"]["config"].dump(),
-                                         host, n_preds, spec.skill_count, Rng::derive(seed, stream::kPlanner));
+                                         host, n_preds, skill_count, Rng::derive(seed, stream::kPlanner));
   const std::vector<std::string> skills = w->env->skill_names();
-  for (uint32_t k = 0; k < spec.skill_count; ++k) {
+  for (uint32_t k = 0; k < skill_count; ++k) {
     const OptionPolicy op = option_policy(cfg, skills, k);
     w->options.push_back(std::make_unique<Policy>(reg.get(op.id, HLR_KIND_POLICY), op.config.dump(), host,
                                                   spec.observation, spec.action, Rng::derive(seed, stream::kOptions + k)));

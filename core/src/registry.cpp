@@ -33,7 +33,12 @@ void host_log(void*, uint32_t level, const char* source, const char* message) {
                source ? ": " : "", message ? message : "");
 }
 
-const hlr_host g_host = {sizeof(hlr_host), HLR_ABI_VERSION_INIT, nullptr, &host_log};
+const void* host_extension(void*, const char* id) {
+  if (id && std::strcmp(id, HLR_EXT_HOST_CONFIG) == 0) return host_config_service();
+  return nullptr;
+}
+
+const hlr_host g_host = {sizeof(hlr_host), HLR_ABI_VERSION_INIT, nullptr, &host_log, &host_extension};
 
 std::string version_string(const hlr_version& v) {
   return std::to_string(v.major) + "." + std::to_string(v.minor) + "." + std::to_string(v.patch);

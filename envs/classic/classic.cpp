@@ -62,7 +62,7 @@ class Pendulum : public sdk::Env {
     s.observation = sdk::Box({-1, -1, -kMaxSpeed}, {1, 1, kMaxSpeed}, {"cos_theta", "sin_theta", "theta_dot"});
     s.action = sdk::Box({-kMaxTorque}, {kMaxTorque}, {"torque"});
     s.max_episode_steps = steps_;
-    s.flags = HLR_ENV_CAN_SAVE;
+    s.can_save = true;
     s.metric_names = {"abs_angle"};
     return s;
   }
@@ -121,7 +121,7 @@ class Reach : public sdk::Env {
     s.observation = sdk::Box({-1, -1, -1, -1}, {1, 1, 1, 1}, {"x", "y", "goal_x", "goal_y"});
     s.action = sdk::Box({-1, -1}, {1, 1}, {"vx", "vy"});
     s.max_episode_steps = steps_;
-    s.flags = HLR_ENV_CAN_SAVE;
+    s.can_save = true;
     s.metric_names = {"success", "distance"};
     s.success_metric = "success";
     return s;

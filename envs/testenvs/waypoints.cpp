@@ -70,13 +70,14 @@ class Waypoints final : public Env {
     s.observation = Box(lo, hi, names);
     s.action = Box({-1, -1}, {1, 1}, {"vx", "vy"});
     s.max_episode_steps = max_steps_;
-    s.flags = HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | (initiation_ ? HLR_ENV_HAS_INITIATION : 0u);
+    s.can_save = s.can_render = true;
+    s.initiation = initiation_;
     s.metric_names = {"success", "visited_a", "has_key", "steps"};
     s.success_metric = "success";
     if (key_) s.skills.push_back({"go_to_k", "Move to the key K."});
     s.skills.push_back({"go_to_a", "Move to waypoint A."});
     s.skills.push_back({"go_to_b", "Move to waypoint B."});
-    s.default_predicates_json = default_predicates();
+    s.predicate_hints = {{"predicates.interval", default_predicates()}};
     return s;
   }
 

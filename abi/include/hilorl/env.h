@@ -1,5 +1,11 @@
 /* hilorl ABI: the environment component (kind HLR_KIND_ENV).
- * Threads: one instance is never called concurrently; instances are independent. */
+ * Threads: one instance is never called concurrently; instances are independent.
+ *
+ * Optional capabilities (skills, initiation sets, save / restore, render, predicate hints) are
+ * extensions since ABI 1.2: get_extension(self, id) with the ids of hilorl/ext/env.h. The flags,
+ * skill fields and slots marked "ABI 1.1 way" below stay in place for plugins built against 1.0 /
+ * 1.1: a plugin that provides get_extension leaves them 0 / NULL and the host ignores them; for a
+ * plugin without get_extension the host reads the same capabilities from them. */
 #ifndef HILORL_ENV_H
 #define HILORL_ENV_H
 
@@ -9,7 +15,7 @@
 extern "C" {
 #endif
 
-/* Capability flags in hlr_env_spec.flags. */
+/* Capability flags in hlr_env_spec.flags (the ABI 1.1 way; 0 with get_extension). */
 #define HLR_ENV_CAN_SAVE 1u   /* save_state / restore_state work */
 #define HLR_ENV_CAN_RENDER 2u /* render_svg works */
 #define HLR_ENV_HAS_INITIATION 4u /* skill_available declares where each skill may start (ABI 1.1) */
@@ -27,12 +33,14 @@ typedef struct hlr_env_spec {
   hlr_box observation;
   hlr_box action;              /* actions are clipped to these bounds by the environment */
   uint32_t max_episode_steps;  /* truncated is set at this step */
-  uint32_t flags;              /* HLR_ENV_* */
+  uint32_t flags;              /* HLR_ENV_* (ABI 1.1 way; 0 with get_extension) */
   uint32_t metric_count;
   const char* const* metric_names; /* e.g. "success", "crashed", "speed" */
+  /* ABI 1.1 way (0 / NULL with get_extension; hilorl.env.skills/1 instead): the skills. */
   uint32_t skill_count;
   const hlr_skill_info* skills;
-  /* The default predicate configuration of the task (JSON for predicates.interval), or NULL. */
+  /* ABI 1.1 way (NULL with get_extension; hilorl.env.predicate-hints/1 instead): the default
+   * configuration of predicates.interval for the task, or NULL. */
   const char* default_predicates_json;
   /* Index of the metric that means "the task succeeded" (1.0 = yes), or UINT32_MAX. */
   uint32_t success_metric;
@@ -63,28 +71,36 @@ typedef struct hlr_env_api {
   hlr_status (*step)(void* self, const double* action, double* obs, hlr_step_result* out);
   /* The metrics of the current episode so far (metric_count entries). */
   hlr_status (*metrics)(void* self, double* out);
-  /* Skill start states: like reset, but the episode starts where skill `skill` begins
-   * (e.g. "grab" starts with the open gripper around the cube). Required even with no skills
-   * (then every index is out of range: an error). */
+  /* Optional, ABI 1.1 way (NULL with get_extension; then see hilorl.env.skills/1, which has the
+   * same functions). Required in a plugin without get_extension, even with no skills (then every
+   * index is out of range: an error).
+   * skill_reset: like reset, but the episode starts where skill `skill` begins (e.g. "grab"
+   * starts with the open gripper around the cube).
+   * skill_status: skill reward and done test for the transition of the last step. */
   hlr_status (*skill_reset)(void* self, uint32_t skill, uint64_t seed, double* obs);
-  /* Skill reward and done test for the transition of the last step (shaped reward of skill
-   * `skill`, and whether the skill has achieved its goal). */
   hlr_status (*skill_status)(void* self, uint32_t skill, double* reward, uint32_t* done);
-  /* Optional (HLR_ENV_CAN_SAVE): serialise the full state (two-call idiom: with size too small,
-   * writes the needed size to *size and returns HLR_ERR_BUFFER_TOO_SMALL), and restore it.
-   * Both may be NULL when the spec does not declare HLR_ENV_CAN_SAVE; with the flag both are
-   * required (the host refuses an environment that declares it without them). */
+  /* Optional, ABI 1.1 way (HLR_ENV_CAN_SAVE; hilorl.env.state/1 with get_extension): serialise
+   * the full state (two-call idiom: with size too small, writes the needed size to *size and
+   * returns HLR_ERR_BUFFER_TOO_SMALL), and restore it. Both may be NULL when the spec does not
+   * declare HLR_ENV_CAN_SAVE; with the flag both are required (the host refuses an environment
+   * that declares it without them). */
   hlr_status (*save_state)(void* self, uint8_t* buffer, uint64_t capacity, uint64_t* size);
   hlr_status (*restore_state)(void* self, const uint8_t* buffer, uint64_t size);
-  /* Optional (HLR_ENV_CAN_RENDER): the current frame as an SVG document (two-call idiom). May be
-   * NULL when the spec does not declare HLR_ENV_CAN_RENDER; required with it. */
+  /* Optional, ABI 1.1 way (HLR_ENV_CAN_RENDER; hilorl.env.render-svg/1 with get_extension): the
+   * current frame as an SVG document (two-call idiom). May be NULL when the spec does not declare
+   * HLR_ENV_CAN_RENDER; required with it. */
   hlr_status (*render_svg)(void* self, char* buffer, uint64_t capacity, uint64_t* size);
-  /* Optional (HLR_ENV_HAS_INITIATION; ABI 1.1, read only when struct_size covers it): the skills'
-   * initiation sets in the current state (the options framework's I). Writes skill_count entries,
-   * 1 = the skill may start now, 0 = not; at least one is 1. The planner's decision is taken
-   * among the available skills only. Without the flag every skill is available everywhere and
-   * this may be NULL; with it, it is required. */
+  /* Optional, ABI 1.1 way (HLR_ENV_HAS_INITIATION, read only when struct_size covers it;
+   * hilorl.env.initiation/1 with get_extension): the skills' initiation sets in the current state
+   * (the options framework's I). Writes skill_count entries, 1 = the skill may start now, 0 = not;
+   * at least one is 1. The planner's decision is taken among the available skills only. Without
+   * the flag every skill is available everywhere and this may be NULL; with it, it is required. */
   hlr_status (*skill_available)(void* self, uint32_t* available);
+  /* Optional (ABI 1.2; read only when struct_size covers it): the extension with the versioned
+   * `id` (HLR_EXT_ENV_*, hilorl/ext/env.h), or NULL when the id is unknown or the capability is
+   * absent in this instance. The struct is const, starts with struct_size, and stays valid for the
+   * instance's lifetime; the host asks once per id, after get_spec. Never fails. */
+  const void* (*get_extension)(void* self, const char* id);
 } hlr_env_api;
 
 #ifdef __cplusplus

@@ -13,6 +13,8 @@
 #include "hilorl/predicates.h"
 #include "hilorl/policy.h"
 #include "hilorl/planner.h"
+#include "hilorl/ext/env.h"
+#include "hilorl/ext/host_config.h"
 
 #ifdef __cplusplus
 extern "C" {

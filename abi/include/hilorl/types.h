@@ -13,6 +13,10 @@
  *    that names what failed; it stays valid until the next call on that instance.
  *  - Threads: discovery (the plugin entry, component tables, create) is thread-safe. One instance
  *    is never called concurrently; different instances may be used on different threads.
+ *  - Optional capabilities are extensions (ABI 1.2, as CLAP does it): a table's `get_extension(id)`
+ *    returns a const struct for a versioned id such as "hilorl.env.state/1", or NULL when the id is
+ *    unknown or the capability absent. Each extension struct starts with `struct_size`; a new
+ *    version of an extension gets a new id. The ids and structs are in hilorl/ext/.
  */
 #ifndef HILORL_TYPES_H
 #define HILORL_TYPES_H
@@ -25,7 +29,7 @@ extern "C" {
 #endif
 
 #define HLR_ABI_VERSION_MAJOR 1u
-#define HLR_ABI_VERSION_MINOR 1u
+#define HLR_ABI_VERSION_MINOR 2u
 #define HLR_ABI_VERSION_PATCH 0u
 
 typedef struct hlr_version {
@@ -77,6 +81,11 @@ typedef struct hlr_host {
   void* ctx;        /* host data; pass back unchanged */
   /* Log a message. `source` is the component id (may be NULL). Thread-safe. */
   void (*log)(void* ctx, uint32_t level, const char* source, const char* message);
+  /* ABI 1.2; present only when struct_size covers it (a 1.0 / 1.1 host has no extensions).
+   * A host service by versioned id (HLR_EXT_HOST_*, hilorl/ext/host_config.h), or NULL when the
+   * host does not offer it. The struct is owned by the host and valid as long as this table.
+   * Thread-safe. */
+  const void* (*get_extension)(void* ctx, const char* id);
 } hlr_host;
 
 #ifdef __cplusplus

@@ -95,10 +95,11 @@ sdk::EnvSpec FetchEnv::spec() const {
   s.action = sdk::Box(std::vector<double>(4, -1.0), std::vector<double>(4, 1.0),
                       std::vector<std::string>(kActionNames, kActionNames + 4));
   s.max_episode_steps = task_.config().max_episode_steps;
-  s.flags = HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | (task_.config().initiation_sets ? HLR_ENV_HAS_INITIATION : 0u);
+  s.can_save = s.can_render = true;
+  s.initiation = task_.config().initiation_sets;
   s.metric_names.assign(kMetricNames, kMetricNames + kMetricCount);
   for (uint32_t i = 0; i < kSkillCount; ++i) s.skills.push_back({kSkillNames[i], kSkillDescriptions[i]});
-  s.default_predicates_json = task_.default_predicates_json();
+  s.predicate_hints = {{"predicates.interval", task_.default_predicates_json()}};
   s.success_metric = "success";
   return s;
 }

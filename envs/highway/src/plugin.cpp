@@ -195,11 +195,11 @@ class HighwayEnv : public sdk::Env {
     s.observation = sdk::Box(lo, hi, sim_.feature_names());
     s.action = sdk::Box({-1, -1}, {1, 1}, {"acceleration", "steering"});
     s.max_episode_steps = sim_.config().max_episode_steps();
-    s.flags = HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | HLR_ENV_HAS_INITIATION;
+    s.can_save = s.can_render = s.initiation = true;
     for (uint32_t m = 0; m < highway::kMetricCount; ++m) s.metric_names.emplace_back(highway::metric_name(m));
     for (uint32_t k = 0; k < skill_count(); ++k)
       s.skills.push_back({highway::skill_name(k), highway::skill_description(k)});
-    s.default_predicates_json = sim_.default_predicates_json();
+    s.predicate_hints = {{"predicates.interval", sim_.default_predicates_json()}};
     s.success_metric = "success";
     return s;
   }

@@ -1,7 +1,8 @@
 // hilorl ABI helper: the boundary. Adapters turn a class implementing one of the interfaces into
 // its component's C table, catching every exception (it becomes a status plus the instance's
 // last-error message), and component descriptors plus HLR_SDK_PLUGIN define the plugin entry.
-// The env adapter also enforces the env contract once for every environment: reset before step,
+// The env adapter offers the optional capabilities as extensions (hilorl/ext/env.h) and leaves the
+// ABI 1.1 slots and spec fields empty. It also enforces the env contract once for every environment: reset before step,
 // no step after the episode ended, NaN / Inf actions rejected, actions clipped to the bounds,
 // truncation at max_episode_steps, and observations and rewards checked finite. Header-only.
 #ifndef HILORL_CPP_ADAPTERS_HPP
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -64,6 +66,15 @@ inline void write_error(char* buf, uint32_t cap, const std::string& msg) {
   buf[n] = '\0';
 }
 
+// Copy a struct to a caller whose struct_size may be older (smaller) or newer than ours: no more
+// than either size is written, and struct_size says how much was.
+template <class S>
+void copy_sized(const S& from, S* out) {
+  const uint32_t n = std::min<uint32_t>(out->struct_size ? out->struct_size : sizeof(S), sizeof(S));
+  std::memcpy(static_cast<void*>(out), &from, n);
+  out->struct_size = n;
+}
+
 // Copy `data` out with the two-call idiom.
 inline hlr_status copy_out(const void* data, uint64_t n, void* buffer, uint64_t capacity,
                            uint64_t* size) {
@@ -106,6 +117,7 @@ struct EnvAdapter : detail::Instance<T> {
   EnvSpec spec;
   std::vector<const char*> obs_names, act_names, metric_ptrs;
   std::vector<hlr_skill_info> skill_infos;
+  std::vector<hlr_predicate_hint> hints;
   hlr_env_spec c_spec{};
   std::vector<double> clipped;
   std::unique_ptr<bool[]> available;  // skill_available's scratch (std::vector<bool> has no bool*)
@@ -118,16 +130,13 @@ struct EnvAdapter : detail::Instance<T> {
     c_spec.observation = spec.observation.view(obs_names);
     c_spec.action = spec.action.view(act_names);
     c_spec.max_episode_steps = spec.max_episode_steps;
-    c_spec.flags = spec.flags;
     for (const auto& m : spec.metric_names) metric_ptrs.push_back(m.c_str());
     c_spec.metric_count = static_cast<uint32_t>(metric_ptrs.size());
     c_spec.metric_names = metric_ptrs.data();
     for (const auto& s : spec.skills)
       skill_infos.push_back(hlr_skill_info{sizeof(hlr_skill_info), s.name.c_str(), s.description.c_str()});
-    c_spec.skill_count = static_cast<uint32_t>(skill_infos.size());
-    c_spec.skills = skill_infos.data();
-    c_spec.default_predicates_json =
-        spec.default_predicates_json.empty() ? nullptr : spec.default_predicates_json.c_str();
+    for (const auto& h : spec.predicate_hints)
+      hints.push_back(hlr_predicate_hint{sizeof(hlr_predicate_hint), h.component.c_str(), h.config_json.c_str()});
     for (size_t i = 0; i < spec.metric_names.size(); ++i)
       if (spec.metric_names[i] == spec.success_metric) success_index = static_cast<uint32_t>(i);
     c_spec.success_metric = success_index;
@@ -146,11 +155,7 @@ struct EnvAdapter : detail::Instance<T> {
   static hlr_status get_spec(void* s, hlr_env_spec* out) {
     return detail::guard<T>(s, "get_spec", [&](auto&) {
       require(out != nullptr, HLR_ERR_INVALID_ARGUMENT, "out is NULL");
-      auto* a = static_cast<EnvAdapter*>(s);
-      uint32_t n = std::min<uint32_t>(out->struct_size ? out->struct_size : sizeof(hlr_env_spec),
-                                      sizeof(hlr_env_spec));
-      std::memcpy(out, &a->c_spec, n);
-      out->struct_size = n;
+      detail::copy_sized(static_cast<EnvAdapter*>(s)->c_spec, out);
     });
   }
   static hlr_status reset(void* s, uint64_t seed, double* obs) {
@@ -260,12 +265,56 @@ struct EnvAdapter : detail::Instance<T> {
     });
   }
 
+  // An entry of skill_infos or hints, copied to the caller's struct_size.
+  template <class S>
+  static hlr_status entry(void* s, const char* what, const std::vector<S>& list, uint32_t i, S* out) {
+    return detail::guard<T>(s, what, [&](auto&) {
+      require(out != nullptr, HLR_ERR_INVALID_ARGUMENT, "out is NULL");
+      require(i < list.size(), HLR_ERR_INVALID_ARGUMENT,
+              "index " + std::to_string(i) + " out of range (" + std::to_string(list.size()) + " entries)");
+      detail::copy_sized(list[i], out);
+    });
+  }
+  static uint32_t skill_count(void* s) { return static_cast<uint32_t>(static_cast<EnvAdapter*>(s)->skill_infos.size()); }
+  static hlr_status skill_info(void* s, uint32_t i, hlr_skill_info* out) {
+    return entry(s, "skill_info", static_cast<EnvAdapter*>(s)->skill_infos, i, out);
+  }
+  static uint32_t hint_count(void* s) { return static_cast<uint32_t>(static_cast<EnvAdapter*>(s)->hints.size()); }
+  static hlr_status hint(void* s, uint32_t i, hlr_predicate_hint* out) {
+    return entry(s, "predicate_hint", static_cast<EnvAdapter*>(s)->hints, i, out);
+  }
+
+  static constexpr hlr_env_skills skills_ext = {sizeof(hlr_env_skills), &skill_count, &skill_info, &skill_reset,
+                                                &skill_status};
+  static constexpr hlr_env_initiation initiation_ext = {sizeof(hlr_env_initiation), &skill_available};
+  static constexpr hlr_env_state state_ext = {sizeof(hlr_env_state), &save_state, &restore_state};
+  static constexpr hlr_env_render_svg render_ext = {sizeof(hlr_env_render_svg), &render_svg};
+  static constexpr hlr_env_predicate_hints hints_ext = {sizeof(hlr_env_predicate_hints), &hint_count, &hint};
+
+  // The extensions this instance's spec declares; NULL for the others and for unknown ids.
+  static const void* get_extension(void* s, const char* id) noexcept {
+    const auto* a = static_cast<const EnvAdapter*>(s);
+    if (!a || !id) return nullptr;
+    const EnvSpec& sp = a->spec;
+    const bool skills = !sp.skills.empty();
+    const std::pair<const char*, const void*> offered[] = {
+        {HLR_EXT_ENV_SKILLS, skills ? &skills_ext : nullptr},
+        {HLR_EXT_ENV_INITIATION, skills && sp.initiation ? &initiation_ext : nullptr},
+        {HLR_EXT_ENV_STATE, sp.can_save ? &state_ext : nullptr},
+        {HLR_EXT_ENV_RENDER_SVG, sp.can_render ? &render_ext : nullptr},
+        {HLR_EXT_ENV_PREDICATE_HINTS, sp.predicate_hints.empty() ? nullptr : &hints_ext}};
+    for (const auto& [name, ext] : offered)
+      if (std::strcmp(id, name) == 0) return ext;
+    return nullptr;
+  }
+
+  // The ABI 1.1 slots stay NULL: the capabilities are extensions.
   static constexpr hlr_env_api api = {
       sizeof(hlr_env_api),
       [](void* s) { delete static_cast<EnvAdapter*>(s); },
       [](void* s) { return detail::last_error_of(static_cast<EnvAdapter*>(s)->error); },
-      &get_spec, &reset, &step, &metrics, &skill_reset, &skill_status,
-      &save_state, &restore_state, &render_svg, &skill_available};
+      &get_spec, &reset, &step, &metrics, nullptr, nullptr,
+      nullptr, nullptr, nullptr, nullptr, &get_extension};
 };
 
 template <class T>

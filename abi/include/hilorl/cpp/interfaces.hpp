@@ -5,6 +5,7 @@
 #define HILORL_CPP_INTERFACES_HPP
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -21,6 +22,12 @@ class Host {
   explicit Host(const hlr_host* h) : h_(h) {}
   void log(uint32_t level, const char* source, const std::string& msg) const {
     if (h_ && h_->log) h_->log(h_->ctx, level, source, msg.c_str());
+  }
+  // A host extension by id (hilorl/ext/host_config.h), or nullptr from a host without it (a host
+  // older than ABI 1.2 has no get_extension at all).
+  const void* extension(const char* id) const {
+    const bool has = h_ && h_->struct_size >= offsetof(hlr_host, get_extension) + sizeof h_->get_extension;
+    return has && h_->get_extension ? h_->get_extension(h_->ctx, id) : nullptr;
   }
   const hlr_host* raw() const { return h_; }
 
@@ -58,14 +65,22 @@ struct SkillInfo {
   std::string name, description;
 };
 
+// A predicate generator and its config for the task (hilorl.env.predicate-hints/1).
+struct PredicateHint {
+  std::string component, config_json;
+};
+
+// What an environment is and which extensions (hilorl/ext/env.h) the adapter offers for it.
 struct EnvSpec {
   Box observation, action;
   uint32_t max_episode_steps = 0;
-  uint32_t flags = 0;
   std::vector<std::string> metric_names;
-  std::vector<SkillInfo> skills;
-  std::string default_predicates_json;  // "" = none
-  std::string success_metric;           // "" = none
+  std::vector<SkillInfo> skills;  // hilorl.env.skills/1 when not empty: skill_reset, skill_status
+  bool initiation = false;        // hilorl.env.initiation/1: skill_available
+  bool can_save = false;          // hilorl.env.state/1: save_state, restore_state
+  bool can_render = false;        // hilorl.env.render-svg/1: render_svg
+  std::vector<PredicateHint> predicate_hints;  // hilorl.env.predicate-hints/1 when not empty
+  std::string success_metric;                  // "" = none
 };
 
 struct StepResult {
@@ -88,7 +103,7 @@ class Env {
   virtual void skill_status(uint32_t, double*, uint32_t*) const {
     throw Error(HLR_ERR_UNSUPPORTED, "this environment has no skills");
   }
-  // Initiation sets (set HLR_ENV_HAS_INITIATION in the spec): out[k] = whether skill k may start
+  // Initiation sets (set EnvSpec::initiation): out[k] = whether skill k may start
   // in the current state; at least one must (the host and the conformance kit check it).
   virtual void skill_available(bool*) const {
     throw Error(HLR_ERR_UNSUPPORTED, "this environment declares no initiation sets");

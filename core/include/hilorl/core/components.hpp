@@ -75,14 +75,41 @@ class Handle {
   std::shared_ptr<PluginLibrary> library_;  // keeps the code loaded while the instance lives
 };
 
+// A predicate generator and its config for the task (the environment's predicate hints).
+struct PredicateHint {
+  std::string component, config_json;
+};
+
+// An environment's optional capabilities, read once at creation: from its extensions
+// (hilorl/ext/env.h) when the plugin has get_extension (ABI 1.2), otherwise from the ABI 1.1 spec
+// flags, skill fields and table slots. The function pointers are the plugin's own; NULL = absent.
+struct EnvCapabilities {
+  bool extensions = false;  // read through get_extension
+  std::vector<std::string> skill_names, skill_descriptions;
+  hlr_status (*skill_reset)(void*, uint32_t, uint64_t, double*) = nullptr;
+  hlr_status (*skill_status)(void*, uint32_t, double*, uint32_t*) = nullptr;
+  hlr_status (*skill_available)(void*, uint32_t*) = nullptr;
+  hlr_status (*save_state)(void*, uint8_t*, uint64_t, uint64_t*) = nullptr;
+  hlr_status (*restore_state)(void*, const uint8_t*, uint64_t) = nullptr;
+  hlr_status (*render_svg)(void*, char*, uint64_t, uint64_t*) = nullptr;
+  std::vector<PredicateHint> predicate_hints;
+};
+
 class Environment : public Handle<hlr_env_api> {
  public:
   Environment(const ComponentRecord& rec, const std::string& config_json, const hlr_host* host);
+  // The spec without its ABI 1.1 capability fields (flags, skills, default predicates: cleared, so
+  // that they are read only through the accessors below, whatever ABI the plugin was built for).
   const hlr_env_spec& spec() const { return spec_; }
+  const EnvCapabilities& capabilities() const { return caps_; }
   uint32_t obs_dim() const { return spec_.observation.dim; }
   uint32_t act_dim() const { return spec_.action.dim; }
   std::vector<std::string> metric_names() const;
-  std::vector<std::string> skill_names() const;
+  uint32_t skill_count() const { return static_cast<uint32_t>(caps_.skill_names.size()); }
+  const std::vector<std::string>& skill_names() const { return caps_.skill_names; }
+  const std::vector<PredicateHint>& predicate_hints() const { return caps_.predicate_hints; }
+  // The hinted config of predicate generator `component`, or nullptr.
+  const std::string* predicate_hint(const std::string& component) const;
   void reset(uint64_t seed, double* obs);
   hlr_step_result step(const double* action, double* obs);
   void metrics(double* out) {
@@ -93,16 +120,20 @@ class Environment : public Handle<hlr_env_api> {
   // The skills that may start now (the initiation sets): skill_count entries of 0 / 1, at least
   // one 1; all 1 when the environment declares none.
   void skill_available(uint32_t* out);
-  bool has_initiation() const { return spec_.flags & HLR_ENV_HAS_INITIATION; }
-  bool can_save() const { return spec_.flags & HLR_ENV_CAN_SAVE; }
-  bool can_render() const { return spec_.flags & HLR_ENV_CAN_RENDER; }
+  bool has_initiation() const { return caps_.skill_available != nullptr; }
+  bool can_save() const { return caps_.save_state != nullptr; }
+  bool can_render() const { return caps_.render_svg != nullptr; }
   std::vector<uint8_t> save_state() const;
   void restore_state(const std::vector<uint8_t>& blob);
   std::string render_svg() const;
 
  private:
   void check_observation(const char* what, const double* obs) const;
+  void read_extensions();
+  void read_abi_1_1();
+  void add_skill(uint32_t k, const hlr_skill_info& info);
   hlr_env_spec spec_{};
+  EnvCapabilities caps_;
 };
 
 class PredicateGenerator : public Handle<hlr_predicates_api> {

@@ -57,6 +57,8 @@ nlohmann::json component_listing(const hlr_plugin& entry, const hlr_component& c
 
 // The host's service table: logging to stderr at or above a level.
 const hlr_host* default_host();
+// The host's config service, hilorl.host.config/1 (host_config.cpp).
+const hlr_host_config* host_config_service();
 void set_log_level(uint32_t level);
 
 // A file or folder of the search path that was not loaded, and why.
