@@ -122,9 +122,9 @@ TEST_F(Ddpg, RejectsCorruptedTruncatedAndForeignBlobsAndStaysUnchanged) {
   std::vector<double> obs(4);
   env.reset(1, obs.data());
   uint64_t n = 0;
-  env.api()->save_state(env.self(), nullptr, 0, &n);
+  env.capabilities().save_state(env.self(), nullptr, 0, &n);
   std::vector<uint8_t> env_blob(n);
-  env.api()->save_state(env.self(), env_blob.data(), n, &n);
+  env.capabilities().save_state(env.self(), env_blob.data(), n, &n);
   rejected(env_blob, "");
   // A valid blob of a differently shaped policy names what differs.
   Policy wide(env, R"({"actor_hidden": [64, 32], "critic_hidden": [64, 64], "batch_size": 64, "buffer_size": 5000})", 1);

@@ -81,16 +81,16 @@ TEST_P(FetchEnvTest, SpecLayoutAndDefaultPredicates) {
     EXPECT_EQ(s.action.high[i], 1.0);
   }
   EXPECT_EQ(s.max_episode_steps, 50u);
-  ASSERT_EQ(s.skill_count, 4u);
+  ASSERT_EQ(env->skill_count(), 4u);
   const char* skills[] = {"approach", "grab", "lift", "reach"};
-  for (int i = 0; i < 4; ++i) EXPECT_STREQ(s.skills[i].name, skills[i]);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(env->skill_names()[i], skills[i]);
   ASSERT_NE(s.success_metric, UINT32_MAX);
   EXPECT_STREQ(s.metric_names[s.success_metric], "success");
   for (const char* m : {"distance", "grasped", "lifted", "object_height", "error"}) EXPECT_NO_THROW(env->metric(m));
-  EXPECT_TRUE(s.flags & HLR_ENV_CAN_SAVE);
+  EXPECT_TRUE(env->can_save());
   // Table 9: five binned distances of 12 intervals each, the height pair and the goal pair.
-  ASSERT_NE(s.default_predicates_json, nullptr);
-  auto j = nlohmann::json::parse(s.default_predicates_json);
+  ASSERT_NE(env->predicate_hint("predicates.interval"), nullptr);
+  auto j = nlohmann::json::parse(*env->predicate_hint("predicates.interval"));
   const auto& preds = j.at("predicates");
   ASSERT_EQ(preds.size(), 7u);
   size_t count = 0;
@@ -184,10 +184,10 @@ TEST_P(FetchEnvTest, CompositeTasks) {
 // while the cube is held, not approach (it opens the fingers) but lift or reach; in
 // pick_lift_place reach only once the cube has been lifted.
 TEST_P(FetchEnvTest, InitiationSetsFollowThePhases) {
-  EXPECT_EQ(make()->spec().flags & HLR_ENV_HAS_INITIATION, 0u);  // off by default: the gym has none
+  EXPECT_FALSE(make()->has_initiation());  // off by default: the gym has none
   for (const char* task : {"pick_place", "pick_lift_place"}) {
     auto env = make(std::string("{\"initiation_sets\": true, \"task\": \"") + task + "\"}");
-    ASSERT_NE(env->spec().flags & HLR_ENV_HAS_INITIATION, 0u);
+    ASSERT_TRUE(env->has_initiation());
     Policy pol(scripted(), env->spec());
     const uint32_t lifted = env->feature("was_lifted");
     std::map<std::vector<uint32_t>, int> seen;
@@ -195,14 +195,14 @@ TEST_P(FetchEnvTest, InitiationSetsFollowThePhases) {
     for (uint64_t seed = 0; seed < 20; ++seed) {
       ASSERT_EQ(env->reset(seed), HLR_OK);
       std::vector<uint32_t> a(4);
-      ASSERT_EQ(env->api()->skill_available(env->self(), a.data()), HLR_OK) << env->error();
+      ASSERT_EQ(env->capabilities().skill_available(env->self(), a.data()), HLR_OK) << env->error();
       EXPECT_EQ(a, (std::vector<uint32_t>{1, 0, 0, 0})) << task << " seed " << seed;
       hlr_step_result r{};
       double act[4];
       for (uint32_t s = 0; s < env->spec().max_episode_steps && !r.terminated && !r.truncated; ++s) {
         pol.act(env->obs.data(), act);
         ASSERT_EQ(env->step(act, &r), HLR_OK);
-        ASSERT_EQ(env->api()->skill_available(env->self(), a.data()), HLR_OK);
+        ASSERT_EQ(env->capabilities().skill_available(env->self(), a.data()), HLR_OK);
         EXPECT_GT(a[0] + a[1] + a[2] + a[3], 0u) << "no option may start, seed " << seed << " step " << s;
         EXPECT_FALSE(a[0] && (a[2] || a[3])) << "approach and a holding option at once";
         if (std::string(task) == "pick_lift_place" && env->obs[lifted] < 0.5) {
@@ -320,7 +320,7 @@ TEST_P(FetchEnvTest, SaveRestoreIsBitExact) {
   // Restore into a fresh instance and into the used one; the same actions give the same bits.
   auto fresh = make(cfg);
   for (Env* target : {fresh.get(), env.get()}) {
-    ASSERT_EQ(target->api()->restore_state(target->self(), blob.data(), blob.size()), HLR_OK) << target->error();
+    ASSERT_EQ(target->capabilities().restore_state(target->self(), blob.data(), blob.size()), HLR_OK) << target->error();
     EXPECT_EQ(target->save(), blob);
     std::vector<double> again;
     for (int s = 0; s < 10; ++s) {
@@ -331,9 +331,9 @@ TEST_P(FetchEnvTest, SaveRestoreIsBitExact) {
     EXPECT_EQ(0, std::memcmp(again.data(), after.data(), after.size() * sizeof(double)));
   }
   // Truncated and foreign blobs are refused.
-  EXPECT_EQ(env->api()->restore_state(env->self(), blob.data(), blob.size() - 9), HLR_ERR_CORRUPT);
+  EXPECT_EQ(env->capabilities().restore_state(env->self(), blob.data(), blob.size() - 9), HLR_ERR_CORRUPT);
   auto other = make("{\"cube_size\": 0.04, \"terminate_on_success\": false}");
-  EXPECT_EQ(other->api()->restore_state(other->self(), blob.data(), blob.size()), HLR_ERR_CORRUPT);
+  EXPECT_EQ(other->capabilities().restore_state(other->self(), blob.data(), blob.size()), HLR_ERR_CORRUPT);
   EXPECT_NE(other->error().find("configuration"), std::string::npos) << other->error();
 }
 
@@ -407,7 +407,7 @@ TEST_P(FetchEnvTest, SkillStartStatesAndDoneTests) {
         pol.act(o.data(), a);
         ASSERT_EQ(env->step(a, &r), HLR_OK) << env->error();
         double reward = 0;
-        ASSERT_EQ(env->api()->skill_status(env->self(), skill, &reward, &done), HLR_OK);
+        ASSERT_EQ(env->capabilities().skill_status(env->self(), skill, &reward, &done), HLR_OK);
         EXPECT_TRUE(std::isfinite(reward));
         EXPECT_LE(reward, 0.0);
         if (s == 0) reward0 = reward;
@@ -422,7 +422,7 @@ TEST_P(FetchEnvTest, SkillStartStatesAndDoneTests) {
   }
   double reward = 0;
   uint32_t done = 0;
-  EXPECT_EQ(env->api()->skill_status(env->self(), 4, &reward, &done), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(env->capabilities().skill_status(env->self(), 4, &reward, &done), HLR_ERR_INVALID_ARGUMENT);
 }
 
 // policy.fetch_scripted with a phase is a perfect option: from every start state its skill's
@@ -447,7 +447,7 @@ TEST_P(FetchEnvTest, ScriptedPhasesArePerfectOptions) {
       for (uint32_t s = 1; s <= budget; ++s) {
         pol[k]->act(env->obs.data(), a);
         EXPECT_EQ(env->step(a, &r), HLR_OK) << env->error();
-        EXPECT_EQ(env->api()->skill_status(env->self(), k, &reward, &done), HLR_OK);
+        EXPECT_EQ(env->capabilities().skill_status(env->self(), k, &reward, &done), HLR_OK);
         if (done) return s;
         if (r.terminated || r.truncated) return 0;
       }
@@ -520,9 +520,9 @@ TEST_P(FetchEnvTest, BadInputAndLostCube) {
   EXPECT_EQ(lost->step(unit, &r), HLR_ERR_STATE);
   // Render works.
   uint64_t size = 0;
-  ASSERT_EQ(env->api()->render_svg(env->self(), nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
+  ASSERT_EQ(env->capabilities().render_svg(env->self(), nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
   std::string svg(size, '\0');
-  ASSERT_EQ(env->api()->render_svg(env->self(), svg.data(), size, &size), HLR_OK);
+  ASSERT_EQ(env->capabilities().render_svg(env->self(), svg.data(), size, &size), HLR_OK);
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
 }
 
@@ -545,7 +545,7 @@ TEST_P(FetchEnvTest, StepDoesNotAllocateAfterWarmUp) {
     worst |= env->step(a, &r);
     double reward = 0;
     uint32_t done = 0;
-    worst |= env->api()->skill_status(env->self(), 2, &reward, &done);
+    worst |= env->capabilities().skill_status(env->self(), 2, &reward, &done);
     worst |= env->api()->metrics(env->self(), metrics.data());
   }
   const uint64_t after = g_news.load();

@@ -125,7 +125,7 @@ namespace {
 TEST(FetchDefaultPredicates, ThroughPredicatesInterval) {
   Env env(hilorl_test::component(HLR_FETCH_ODE_PLUGIN, "env.fetch_ode"));
   hilorl_test::Instance<hlr_predicates_api> interval(hilorl_test::component(HLR_PREDICATES_INTERVAL_PLUGIN, "predicates.interval"),
-                                                     env.spec().default_predicates_json);
+                                                     env.predicate_hint("predicates.interval")->c_str());
   const hlr_predicates_api* api = interval.api();
   void* self = interval.self();
   ASSERT_EQ(api->bind(self, &env.spec().observation), HLR_OK) << interval.last_error();

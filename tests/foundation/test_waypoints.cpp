@@ -33,8 +33,8 @@ TEST_F(Fixture, SpecNamesSkillsMetricsAndPredicates) {
   EXPECT_EQ(env->act_dim(), 2u);
   EXPECT_EQ(env->skill_names(), (std::vector<std::string>{"go_to_a", "go_to_b"}));
   EXPECT_EQ(env->metric_names()[env->spec().success_metric], "success");
-  ASSERT_NE(env->spec().default_predicates_json, nullptr);
-  EXPECT_NE(std::string(env->spec().default_predicates_json).find("near_a"), std::string::npos);
+  ASSERT_NE(env->predicate_hint("predicates.interval"), nullptr);
+  EXPECT_NE(env->predicate_hint("predicates.interval")->find("near_a"), std::string::npos);
   auto keyed = make(R"({"key": true})");
   EXPECT_EQ(keyed->obs_dim(), 13u);
   EXPECT_EQ(keyed->skill_names().front(), "go_to_k");

@@ -36,21 +36,21 @@ TEST(Plugin, LoadsAndDescribesItself) {
   EXPECT_STREQ(s.observation.names[26], "l1");
   EXPECT_EQ(s.action.dim, 2u);
   EXPECT_EQ(s.max_episode_steps, 100u);
-  EXPECT_EQ(s.flags, HLR_ENV_CAN_SAVE | HLR_ENV_CAN_RENDER | HLR_ENV_HAS_INITIATION);
+  EXPECT_TRUE(env.capabilities().extensions);
+  EXPECT_TRUE(env.can_save() && env.can_render() && env.has_initiation());
   const char* metrics[] = {"crashed", "speed", "forward_speed", "lane", "target_lane", "success", "distance"};
   ASSERT_EQ(s.metric_count, 7u);
   for (uint32_t i = 0; i < 7; ++i) EXPECT_STREQ(s.metric_names[i], metrics[i]);
   EXPECT_EQ(s.success_metric, 5u);
   const char* skills[] = {"accelerate", "decelerate", "merge_left", "merge_right"};
-  ASSERT_EQ(s.skill_count, 4u);
-  for (uint32_t i = 0; i < 4; ++i) EXPECT_STREQ(s.skills[i].name, skills[i]);
+  ASSERT_EQ(env.skill_count(), 4u);
+  for (uint32_t i = 0; i < 4; ++i) EXPECT_EQ(env.skill_names()[i], skills[i]);
 }
 
 TEST(Plugin, DefaultPredicatesAreTable8) {
   Env env("{}");
-  const hlr_env_spec& s = env.spec();
-  ASSERT_NE(s.default_predicates_json, nullptr);
-  const auto j = nlohmann::json::parse(s.default_predicates_json);
+  ASSERT_NE(env.predicate_hint("predicates.interval"), nullptr);
+  const auto j = nlohmann::json::parse(*env.predicate_hint("predicates.interval"));
   const auto& p = j.at("predicates");
   // 5 flags (ego, ahead, behind, left, right) + 16 interval groups + l0 - l1 + 2 road edges
   // + 4 side-car signs.
@@ -120,10 +120,10 @@ TEST(Plugin, StepsClipsRejectsNaNAndTruncates) {
   const double nan[2] = {std::numeric_limits<double>::quiet_NaN(), 0};
   std::vector<uint8_t> before(1 << 16), after(1 << 16);
   uint64_t n1 = 0, n2 = 0;
-  ASSERT_EQ(a.api()->save_state(a.self(), before.data(), before.size(), &n1), HLR_OK);
+  ASSERT_EQ(a.capabilities().save_state(a.self(), before.data(), before.size(), &n1), HLR_OK);
   EXPECT_EQ(a.api()->step(a.self(), nan, oa.data(), &ra), HLR_ERR_NUMERIC);
   EXPECT_NE(hilorl_test::last_error(a).find("acceleration"), std::string::npos);
-  ASSERT_EQ(a.api()->save_state(a.self(), after.data(), after.size(), &n2), HLR_OK);
+  ASSERT_EQ(a.capabilities().save_state(a.self(), after.data(), after.size(), &n2), HLR_OK);
   before.resize(n1), after.resize(n2);
   EXPECT_EQ(before, after);  // the state is untouched
   // Braking keeps the episode alive until the time limit truncates it at step 100.
@@ -151,22 +151,22 @@ TEST(Plugin, SaveRestoreAndRenderThroughTheAbi) {
   hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0};
   for (int t = 0; t < 5; ++t) ASSERT_EQ(a.api()->step(a.self(), act, oa.data(), &r), HLR_OK);
   uint64_t size = 0;
-  EXPECT_EQ(a.api()->save_state(a.self(), nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(a.capabilities().save_state(a.self(), nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
   std::vector<uint8_t> blob(size);
-  ASSERT_EQ(a.api()->save_state(a.self(), blob.data(), blob.size(), &size), HLR_OK);
-  ASSERT_EQ(b.api()->restore_state(b.self(), blob.data(), blob.size()), HLR_OK);
+  ASSERT_EQ(a.capabilities().save_state(a.self(), blob.data(), blob.size(), &size), HLR_OK);
+  ASSERT_EQ(b.capabilities().restore_state(b.self(), blob.data(), blob.size()), HLR_OK);
   hlr_step_result rb = r;
   ASSERT_EQ(a.api()->step(a.self(), act, oa.data(), &r), HLR_OK);
   ASSERT_EQ(b.api()->step(b.self(), act, ob.data(), &rb), HLR_OK);
   EXPECT_EQ(oa, ob);
   EXPECT_EQ(r.reward, rb.reward);
   std::vector<uint8_t> junk(blob.size(), 0xab);
-  EXPECT_EQ(b.api()->restore_state(b.self(), junk.data(), junk.size()), HLR_ERR_CORRUPT);
+  EXPECT_EQ(b.capabilities().restore_state(b.self(), junk.data(), junk.size()), HLR_ERR_CORRUPT);
 
   uint64_t n = 0;
-  EXPECT_EQ(a.api()->render_svg(a.self(), nullptr, 0, &n), HLR_ERR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(a.capabilities().render_svg(a.self(), nullptr, 0, &n), HLR_ERR_BUFFER_TOO_SMALL);
   std::string svg(n, '\0');
-  ASSERT_EQ(a.api()->render_svg(a.self(), svg.data(), svg.size(), &n), HLR_OK);
+  ASSERT_EQ(a.capabilities().render_svg(a.self(), svg.data(), svg.size(), &n), HLR_OK);
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
   EXPECT_NE(svg.find("ego 0"), std::string::npos);
@@ -177,30 +177,30 @@ TEST(Plugin, SkillsThroughTheAbi) {
   Env env("{}");
   std::vector<double> o(31);
   for (uint32_t k = 0; k < 4; ++k) {
-    ASSERT_EQ(env.api()->skill_reset(env.self(), k, 3, o.data()), HLR_OK) << hilorl_test::last_error(env);
+    ASSERT_EQ(env.capabilities().skill_reset(env.self(), k, 3, o.data()), HLR_OK) << hilorl_test::last_error(env);
     const double act[2] = {0, 0};
     hlr_step_result r{sizeof(hlr_step_result), 0, 0, 0};
     ASSERT_EQ(env.api()->step(env.self(), act, o.data(), &r), HLR_OK);
     double reward = 0;
     uint32_t done = 7;
-    ASSERT_EQ(env.api()->skill_status(env.self(), k, &reward, &done), HLR_OK);
+    ASSERT_EQ(env.capabilities().skill_status(env.self(), k, &reward, &done), HLR_OK);
     EXPECT_TRUE(std::isfinite(reward));
     EXPECT_LE(done, 1u);
   }
-  EXPECT_EQ(env.api()->skill_reset(env.self(), 4, 3, o.data()), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(env.capabilities().skill_reset(env.self(), 4, 3, o.data()), HLR_ERR_INVALID_ARGUMENT);
   // Initiation sets: declared, and the lane keepers may always start.
-  EXPECT_TRUE(env.spec().flags & HLR_ENV_HAS_INITIATION);
+  EXPECT_TRUE(env.has_initiation());
   ASSERT_EQ(env.api()->reset(env.self(), 5, o.data()), HLR_OK);
   uint32_t available[4] = {7, 7, 7, 7};
-  ASSERT_EQ(env.api()->skill_available(env.self(), available), HLR_OK) << hilorl_test::last_error(env);
+  ASSERT_EQ(env.capabilities().skill_available(env.self(), available), HLR_OK) << hilorl_test::last_error(env);
   EXPECT_EQ(available[0], 1u);
   EXPECT_EQ(available[1], 1u);
   for (uint32_t a : available) EXPECT_LE(a, 1u);
-  EXPECT_EQ(env.api()->skill_available(env.self(), nullptr), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(env.capabilities().skill_available(env.self(), nullptr), HLR_ERR_INVALID_ARGUMENT);
   Env one(R"({"lanes_count": 1})");
-  EXPECT_EQ(one.spec().skill_count, 2u);  // no lane to merge into
+  EXPECT_EQ(one.skill_count(), 2u);  // no lane to merge into
   ASSERT_EQ(one.api()->reset(one.self(), 5, o.data()), HLR_OK);
   uint32_t keepers[2] = {0, 0};
-  ASSERT_EQ(one.api()->skill_available(one.self(), keepers), HLR_OK);
+  ASSERT_EQ(one.capabilities().skill_available(one.self(), keepers), HLR_OK);
   EXPECT_EQ(keepers[0] + keepers[1], 2u);
 }

@@ -68,7 +68,9 @@ HILORL_API hlr_status hilorl_runtime_component(const hilorl_runtime* rt, uint32_
 HILORL_API hilorl_env* hilorl_env_create(hilorl_runtime* rt, const char* id, const char* config_json);
 HILORL_API void hilorl_env_destroy(hilorl_env* env);
 HILORL_API const char* hilorl_env_last_error(const hilorl_env* env);
-/* The environment's spec; pointers inside are valid while the environment lives. */
+/* The environment's spec; pointers inside are valid while the environment lives. Its ABI 1.1
+ * capability fields (flags, skill_count, skills, default_predicates_json) are 0 / NULL: the
+ * runtime reads an environment's capabilities through its extensions (hilorl/ext/env.h). */
 HILORL_API const hlr_env_spec* hilorl_env_spec(const hilorl_env* env);
 HILORL_API uint32_t hilorl_env_observation_dim(const hilorl_env* env);
 HILORL_API uint32_t hilorl_env_action_dim(const hilorl_env* env);
