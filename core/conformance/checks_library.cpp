@@ -70,7 +70,8 @@ void check_exports(Context& ctx) {
 // The API table of a component kind: its minimum size and the functions that must be present.
 // Only the required ones (the headers mark the rest Optional): save_state / restore_state /
 // render_svg / skill_available may be NULL without their capability flag, which the host and
-// env.spec check on an instance; episode_start may be NULL.
+// env.spec check on an instance; skill_reset / skill_status only in a table without
+// get_extension (ABI 1.2 moved them into hilorl.env.skills/1); episode_start may be NULL.
 struct ApiShape {
   uint32_t size;
   std::vector<std::pair<const char*, bool>> fns;  // name, present
@@ -86,7 +87,8 @@ ApiShape api_shape(const hlr_component& c) {
       if (a->struct_size < s.size) break;
       add("destroy", (void*)a->destroy), add("last_error", (void*)a->last_error), add("get_spec", (void*)a->get_spec);
       add("reset", (void*)a->reset), add("step", (void*)a->step), add("metrics", (void*)a->metrics);
-      add("skill_reset", (void*)a->skill_reset), add("skill_status", (void*)a->skill_status);
+      const bool extensions = a->struct_size >= offsetof(hlr_env_api, get_extension) + sizeof(a->get_extension) && a->get_extension;
+      if (!extensions) add("skill_reset", (void*)a->skill_reset), add("skill_status", (void*)a->skill_status);
       break;
     }
     case HLR_KIND_PREDICATES: {

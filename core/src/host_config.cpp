@@ -114,7 +114,8 @@ hlr_status read(hlr_config* c, const char* path, const void* out, F&& get) noexc
   return HLR_ERR_INVALID_ARGUMENT;
 }
 
-hlr_status parse(void*, const char* text, hlr_config** out, char* error, uint32_t cap) noexcept {
+hlr_status parse(void*, const char* text, const char* defaults, const char* component, hlr_config** out, char* error,
+                 uint32_t cap) noexcept {
   auto say = [&](const std::string& msg) {
     if (!error || cap == 0) return;
     const size_t n = std::min<size_t>(msg.size(), cap - 1);
@@ -125,7 +126,9 @@ hlr_status parse(void*, const char* text, hlr_config** out, char* error, uint32_
   *out = nullptr;
   if (!text) return say("parse: the config text is NULL"), HLR_ERR_INVALID_ARGUMENT;
   try {
-    *out = new hlr_config{sdk::parse_config(text, "config"), {}};
+    const std::string id = component && *component ? component : "config";
+    // The same parsing and merging as the host's and the C++ helper's, so the three agree.
+    *out = new hlr_config{defaults ? sdk::Config(text, defaults, id).json_value() : sdk::parse_config(text, id), {}};
     return HLR_OK;
   } catch (const std::exception& e) {
     say(e.what());

@@ -17,7 +17,7 @@ struct Doc {
   hlr_config* c = nullptr;
   explicit Doc(const char* json) {
     char err[256] = "";
-    EXPECT_EQ(svc().parse(nullptr, json, &c, err, sizeof err), HLR_OK) << err;
+    EXPECT_EQ(svc().parse(nullptr, json, nullptr, nullptr, &c, err, sizeof err), HLR_OK) << err;
   }
   ~Doc() { svc().release(c); }
   std::string error() const { return svc().last_error(c); }
@@ -119,10 +119,10 @@ TEST(HostConfig, MalformedPathsAreErrors) {
 TEST(HostConfig, ParseErrorsAndNullArguments) {
   hlr_config* c = reinterpret_cast<hlr_config*>(1);
   char err[256] = "";
-  EXPECT_EQ(svc().parse(nullptr, "{\"a\": 1, \"a\": 2}", &c, err, sizeof err), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(svc().parse(nullptr, "{\"a\": 1, \"a\": 2}", nullptr, "env.x", &c, err, sizeof err), HLR_ERR_INVALID_ARGUMENT);
   EXPECT_EQ(c, nullptr);
-  EXPECT_NE(std::string(err).find("duplicate key 'a'"), std::string::npos) << err;
-  EXPECT_EQ(svc().parse(nullptr, "{not json", &c, err, 8), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(err).find("env.x: duplicate key 'a'"), std::string::npos) << err;
+  EXPECT_EQ(svc().parse(nullptr, "{not json", nullptr, nullptr, &c, err, 8), HLR_ERR_INVALID_ARGUMENT);
   EXPECT_EQ(std::string(err).size(), 7u);  // truncated to the capacity
   Doc d(kDoc);
   EXPECT_EQ(svc().number(d.c, nullptr, nullptr), HLR_ERR_INVALID_ARGUMENT);
@@ -132,4 +132,23 @@ TEST(HostConfig, ParseErrorsAndNullArguments) {
   double x = 0;
   EXPECT_EQ(svc().number(nullptr, "speed", &x), HLR_ERR_INVALID_ARGUMENT);
   svc().release(nullptr);
+}
+
+TEST(HostConfig, MergesOverTheDefaultsAndRejectsUnknownKeys) {
+  const char* defaults = R"({"motion": {"speed": 0.1, "turn": 2}, "name": "a"})";
+  hlr_config* c = nullptr;
+  char err[256] = "";
+  ASSERT_EQ(svc().parse(nullptr, R"({"motion": {"speed": 0.3}})", defaults, "env.x", &c, err, sizeof err), HLR_OK) << err;
+  double x = 0;
+  int64_t turn = 0;
+  EXPECT_EQ(svc().number(c, "motion.speed", &x), HLR_OK);
+  EXPECT_EQ(x, 0.3);
+  EXPECT_EQ(svc().integer(c, "motion.turn", &turn), HLR_OK);  // the default
+  EXPECT_EQ(turn, 2);
+  svc().release(c);
+  EXPECT_EQ(svc().parse(nullptr, R"({"motion": {"sped": 1}})", defaults, "env.x", &c, err, sizeof err), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(c, nullptr);
+  EXPECT_EQ(std::string(err), "unknown config key 'env.x.motion.sped' (did you mean 'speed'?)");
+  EXPECT_EQ(svc().parse(nullptr, "[1]", defaults, "env.x", &c, err, sizeof err), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(std::string(err), "env.x: config must be a JSON object, got array");
 }

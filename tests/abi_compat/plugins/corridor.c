@@ -194,6 +194,7 @@ static const hlr_env_api api = {sizeof(hlr_env_api), destroy,    last_error,    
 
 static hlr_status create(const char* config, const hlr_host* host, void** self, char* error, uint32_t cap) {
   corridor* c;
+  *self = NULL;
   (void)config;
   (void)host;
   (void)error;
@@ -286,13 +287,14 @@ static hlr_status create(const char* config, const hlr_host* host, void** self, 
   corridor12* c;
   const char* defect = "";
   hlr_status st;
+  *self = NULL;
   if (host && host->struct_size >= offsetof(hlr_host, get_extension) + sizeof host->get_extension && host->get_extension)
     svc = (const hlr_host_config*)host->get_extension(host->ctx, HLR_EXT_HOST_CONFIG);
   if (!svc) {
     snprintf(error, cap, CORRIDOR_ID ": the host has no " HLR_EXT_HOST_CONFIG);
     return HLR_ERR_UNSUPPORTED;
   }
-  if ((st = svc->parse(host->ctx, config, &cfg, error, cap)) != HLR_OK) return st;
+  if ((st = svc->parse(host->ctx, config, CORRIDOR_DEFAULTS, CORRIDOR_ID, &cfg, error, cap)) != HLR_OK) return st;
   c = (corridor12*)calloc(1, sizeof *c);
   if (!c) {
     svc->release(cfg);

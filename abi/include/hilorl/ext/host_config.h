@@ -1,9 +1,10 @@
 /* hilorl ABI 1.2: the host's config service, looked up with hlr_host.get_extension(ctx, id).
  *
  * Typed access to a component's config for plugins written in plain C, so they need no JSON
- * parser: parse the resolved config that create() received once, then read values by key path.
- * The host has already merged the user's config over the component's defaults and rejected
- * unknown keys, so every key of default_config_json is present.
+ * parser: parse the config that create() received once, merged over the component's own
+ * default_config_json (as the host does before create, and as create must when called directly
+ * with "{}" or a partial config), then read values by key path. Every key of the defaults is
+ * then present, and a key the defaults lack is an error that names it.
  *
  * Key paths: object keys separated by '.', array elements by [index]: "lanes", "ego.speed",
  * "weights[2]", "options[0].id". A key is a non-empty run of characters other than '.', '[' and
@@ -31,10 +32,15 @@ typedef struct hlr_config hlr_config;
 
 typedef struct hlr_host_config {
   uint32_t struct_size;
-  /* Parse a JSON document (the config_json of create(), or any JSON text). On success *out is a
-   * new handle; on failure *out is NULL and a message is written to `error` (capacity bytes,
-   * NUL-terminated, truncated if needed). `ctx` is hlr_host.ctx. */
-  hlr_status (*parse)(void* ctx, const char* json, hlr_config** out, char* error, uint32_t error_capacity);
+  /* Parse `config_json` (a JSON object, e.g. the config of create()) and merge it over
+   * `defaults_json` (the component's default_config_json; NULL = read the document as it is).
+   * Invalid JSON, a key the defaults lack and a non-object config are errors that name
+   * `component` (its id, used in messages; may be NULL) and the key. On success *out is a new
+   * handle; on failure *out is NULL, the status is HLR_ERR_INVALID_ARGUMENT and a message is
+   * written to `error` (capacity bytes, NUL-terminated, truncated if needed). `ctx` is
+   * hlr_host.ctx. */
+  hlr_status (*parse)(void* ctx, const char* config_json, const char* defaults_json, const char* component,
+                      hlr_config** out, char* error, uint32_t error_capacity);
   /* Free a handle (NULL is ignored). Every string read from it becomes invalid. */
   void (*release)(hlr_config* config);
   /* The message of the last failed call on this handle; "" if the last call succeeded. Valid
