@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
+#include <utility>
 
 #include "hilorl/cpp/config.hpp"
 
@@ -103,8 +105,10 @@ void check_size(const Ext* ext, const std::string& who, const char* id) {
                 std::to_string(sizeof(Ext)) + " bytes of its version 1");
 }
 
-void require_fn(const void* fn, const std::string& who, const char* id, const char* name) {
-  if (!fn) throw Error(who + ": extension '" + std::string(id) + "' is incomplete: its " + name + " is NULL");
+// Every function of an offered extension is required: it is offered whole or not at all.
+void require_complete(const std::string& who, const char* id, std::initializer_list<std::pair<const char*, bool>> fns) {
+  for (const auto& [name, present] : fns)
+    if (!present) throw Error(who + ": extension '" + id + "' is incomplete: its " + name + " is NULL");
 }
 
 }  // namespace
@@ -117,10 +121,8 @@ void Environment::read_extensions() {
   };
   if (const auto* e = static_cast<const hlr_env_skills*>(get(HLR_EXT_ENV_SKILLS))) {
     check_size(e, id_, HLR_EXT_ENV_SKILLS);
-    require_fn(reinterpret_cast<const void*>(e->count), id_, HLR_EXT_ENV_SKILLS, "count");
-    require_fn(reinterpret_cast<const void*>(e->info), id_, HLR_EXT_ENV_SKILLS, "info");
-    require_fn(reinterpret_cast<const void*>(e->reset), id_, HLR_EXT_ENV_SKILLS, "reset");
-    require_fn(reinterpret_cast<const void*>(e->status), id_, HLR_EXT_ENV_SKILLS, "status");
+    require_complete(id_, HLR_EXT_ENV_SKILLS, {{"count", e->count != nullptr}, {"info", e->info != nullptr},
+                                               {"reset", e->reset != nullptr}, {"status", e->status != nullptr}});
     uint32_t n;
     {
       PluginCall in(id_.c_str(), "skills.count");
@@ -138,27 +140,25 @@ void Environment::read_extensions() {
   }
   if (const auto* e = static_cast<const hlr_env_initiation*>(get(HLR_EXT_ENV_INITIATION))) {
     check_size(e, id_, HLR_EXT_ENV_INITIATION);
-    require_fn(reinterpret_cast<const void*>(e->available), id_, HLR_EXT_ENV_INITIATION, "available");
+    require_complete(id_, HLR_EXT_ENV_INITIATION, {{"available", e->available != nullptr}});
     if (caps_.skill_names.empty())
       throw Error(id_ + ": extension '" HLR_EXT_ENV_INITIATION "' without '" HLR_EXT_ENV_SKILLS "' (initiation sets of no skills)");
     caps_.skill_available = e->available;
   }
   if (const auto* e = static_cast<const hlr_env_state*>(get(HLR_EXT_ENV_STATE))) {
     check_size(e, id_, HLR_EXT_ENV_STATE);
-    require_fn(reinterpret_cast<const void*>(e->save), id_, HLR_EXT_ENV_STATE, "save");
-    require_fn(reinterpret_cast<const void*>(e->restore), id_, HLR_EXT_ENV_STATE, "restore");
+    require_complete(id_, HLR_EXT_ENV_STATE, {{"save", e->save != nullptr}, {"restore", e->restore != nullptr}});
     caps_.save_state = e->save;
     caps_.restore_state = e->restore;
   }
   if (const auto* e = static_cast<const hlr_env_render_svg*>(get(HLR_EXT_ENV_RENDER_SVG))) {
     check_size(e, id_, HLR_EXT_ENV_RENDER_SVG);
-    require_fn(reinterpret_cast<const void*>(e->render), id_, HLR_EXT_ENV_RENDER_SVG, "render");
+    require_complete(id_, HLR_EXT_ENV_RENDER_SVG, {{"render", e->render != nullptr}});
     caps_.render_svg = e->render;
   }
   if (const auto* e = static_cast<const hlr_env_predicate_hints*>(get(HLR_EXT_ENV_PREDICATE_HINTS))) {
     check_size(e, id_, HLR_EXT_ENV_PREDICATE_HINTS);
-    require_fn(reinterpret_cast<const void*>(e->count), id_, HLR_EXT_ENV_PREDICATE_HINTS, "count");
-    require_fn(reinterpret_cast<const void*>(e->get), id_, HLR_EXT_ENV_PREDICATE_HINTS, "get");
+    require_complete(id_, HLR_EXT_ENV_PREDICATE_HINTS, {{"count", e->count != nullptr}, {"get", e->get != nullptr}});
     uint32_t n;
     {
       PluginCall in(id_.c_str(), "predicate_hints.count");
@@ -183,9 +183,7 @@ void Environment::read_abi_1_1() {
     if (!spec_.skills) throw Error(id_ + ": skill_count is " + std::to_string(spec_.skill_count) + " but skills is NULL");
     if (!api_->skill_reset || !api_->skill_status)
       throw Error(id_ + ": declares " + std::to_string(spec_.skill_count) + " skills but skill_reset or skill_status is NULL");
-    for (uint32_t k = 0; k < spec_.skill_count; ++k) {
-      add_skill(k, spec_.skills[k]);
-    }
+    for (uint32_t k = 0; k < spec_.skill_count; ++k) add_skill(k, spec_.skills[k]);
     caps_.skill_reset = api_->skill_reset;
     caps_.skill_status = api_->skill_status;
   }

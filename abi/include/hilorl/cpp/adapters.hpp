@@ -1,10 +1,11 @@
 // hilorl ABI helper: the boundary. Adapters turn a class implementing one of the interfaces into
 // its component's C table, catching every exception (it becomes a status plus the instance's
 // last-error message), and component descriptors plus HLR_SDK_PLUGIN define the plugin entry.
-// The env adapter offers the optional capabilities as extensions (hilorl/ext/env.h) and leaves the
-// ABI 1.1 slots and spec fields empty. It also enforces the env contract once for every environment: reset before step,
-// no step after the episode ended, NaN / Inf actions rejected, actions clipped to the bounds,
-// truncation at max_episode_steps, and observations and rewards checked finite. Header-only.
+// The env adapter offers an environment's optional capabilities as extensions (hilorl/ext/env.h)
+// and leaves the ABI 1.1 slots and spec fields empty. It also enforces the env contract once for
+// every environment: reset before step, no step after the episode ended, NaN / Inf actions
+// rejected, actions clipped to the bounds, truncation at max_episode_steps, and observations and
+// rewards checked finite. Header-only.
 #ifndef HILORL_CPP_ADAPTERS_HPP
 #define HILORL_CPP_ADAPTERS_HPP
 
@@ -12,8 +13,8 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hilorl/cpp/config.hpp"
