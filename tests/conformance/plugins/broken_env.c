@@ -250,10 +250,11 @@ static hlr_status UNUSED_IN_SOME_BUILDS pt_render(void* self, char* buf, uint64_
 #define SAVE_FN pt_save
 #endif
 
+/* The ABI 1.1 way on purpose (capability flags, no get_extension): the host's 1.1 path. */
 static const hlr_env_api pt_api = {sizeof(hlr_env_api), pt_destroy,     pt_last_error,   pt_get_spec,
                                    pt_reset,            pt_step,        pt_metrics,      pt_skill_reset,
                                    pt_skill_status,     SAVE_FN,        RESTORE_FN,      RENDER_FN,
-                                   NULL};
+                                   NULL,                NULL};
 
 /* Accepts "{}" and the defaults only (the host resolves every config to the full defaults). */
 static hlr_status parse_empty_config(const char* config, const char* who, char* error, uint32_t cap) {

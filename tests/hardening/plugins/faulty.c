@@ -126,7 +126,8 @@ static hlr_status env_skill_status(void* self, uint32_t skill, double* reward, u
 }
 
 static const hlr_env_api env_api = {sizeof(hlr_env_api), env_destroy, env_last_error, env_get_spec, env_reset,
-                                    env_step, env_metrics, env_skill_reset, env_skill_status, NULL, NULL, NULL, NULL};
+                                    env_step, env_metrics, env_skill_reset, env_skill_status, NULL, NULL, NULL, NULL,
+                                    NULL};  /* no get_extension: the ABI 1.1 way */
 
 static hlr_status env_create(const char* config, const hlr_host* host, void** self, char* error, uint32_t cap) {
   (void)host;
