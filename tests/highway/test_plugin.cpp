@@ -73,7 +73,7 @@ TEST(Plugin, DefaultPredicatesAreTable8) {
   EXPECT_EQ(p[21].at("edges"), nlohmann::json::parse(R"(["-inf", -0.1, 0.1, "inf"])"));
   for (const auto& q : p) {
     if (!q.contains("features")) continue;
-    for (const auto& f : q.at("features")) EXPECT_LT(f.get<uint32_t>(), s.observation.dim);
+    for (const auto& f : q.at("features")) EXPECT_LT(f.get<uint32_t>(), env.obs_dim());
   }
 }
 
