@@ -20,7 +20,7 @@ struct Env : hilorl::Environment {
       : Environment(rec, config, hilorl::default_host()), obs(obs_dim()), metrics_buf(spec().metric_count) {}
 
   hlr_status reset(uint64_t seed) { return api_->reset(self_, seed, obs.data()); }
-  hlr_status skill_reset(uint32_t skill, uint64_t seed) { return api_->skill_reset(self_, skill, seed, obs.data()); }
+  hlr_status skill_reset(uint32_t skill, uint64_t seed) { return capabilities().skill_reset(self_, skill, seed, obs.data()); }
   hlr_status step(const double* action, hlr_step_result* r) {
     r->struct_size = sizeof *r;
     return api_->step(self_, action, obs.data(), r);
@@ -38,9 +38,9 @@ struct Env : hilorl::Environment {
   }
   std::vector<uint8_t> save() {
     uint64_t size = 0;
-    EXPECT_EQ(api_->save_state(self_, nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
+    EXPECT_EQ(capabilities().save_state(self_, nullptr, 0, &size), HLR_ERR_BUFFER_TOO_SMALL);
     std::vector<uint8_t> blob(size);
-    EXPECT_EQ(api_->save_state(self_, blob.data(), blob.size(), &size), HLR_OK) << error();
+    EXPECT_EQ(capabilities().save_state(self_, blob.data(), blob.size(), &size), HLR_OK) << error();
     return blob;
   }
   std::string error() const { return hilorl_test::last_error(*this); }
