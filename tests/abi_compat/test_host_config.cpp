@@ -90,7 +90,8 @@ std::string number_error(const char* path) { return error_of<double>(svc().numbe
 TEST(HostConfig, EveryErrorNamesTheKeyPath) {
   EXPECT_EQ(number_error("name"), "'name': expected a number, found a string \"ego\"");
   EXPECT_EQ(number_error("speeed"), "'speeed': no key 'speeed' in the top level (did you mean 'speed'?)");
-  EXPECT_EQ(number_error("a.b[2].e"), "'a.b[2].e': no key 'e' in 'a.b[2]'");
+  EXPECT_EQ(number_error("a.b[2].e"), "'a.b[2].e': no key 'e' in 'a.b[2]' (did you mean 'c'?)");
+  EXPECT_EQ(number_error("a.b[2].zzzz"), "'a.b[2].zzzz': no key 'zzzz' in 'a.b[2]'");
   EXPECT_EQ(number_error("a.b[3].c"), "'a.b[3]': index 3 out of range ('a.b' has 3 elements)");
   EXPECT_EQ(number_error("a.b.c"), "'a.b.c': 'a.b' is an array of 3 elements, not an object");
   EXPECT_EQ(number_error("lanes[0]"), "'lanes[0]': 'lanes' is a number 3, not an array");
