@@ -39,3 +39,10 @@ add_test(NAME abi_compat_kit_both_ways COMMAND sh ${_expect} ${_kit} "${_dir}/co
   --reason "has get_extension but also fills the ABI 1.1 fields" --config "{\"defect\": \"both_ways\"}")
 set_tests_properties(abi_compat_kit_small_extension abi_compat_kit_incomplete_extension abi_compat_kit_both_ways
   PROPERTIES LABELS conformance TIMEOUT 120)
+
+# The whole pipeline (pre-training, planner, joint, evaluation) on the two builds: the same
+# metrics to the byte, so the host reads the 1.1 way exactly as the extensions.
+set(_train "HILORL_PLUGIN_PATH=${_dir} $<TARGET_FILE:hilorl> train --seed 0 --set pretrain.steps=300 --set pretrain.eval_every=100 --set planner_training.epochs=2 --set joint.epochs=1 --set eval.episodes=4")
+add_test(NAME abi_compat_trains_alike COMMAND sh -c
+  "rm -rf run_1_1 run_1_2 && ${_train} --env env.c_corridor_1_1 --out run_1_1 > /dev/null && ${_train} --env env.c_corridor --out run_1_2 > /dev/null && cmp run_1_1/metrics.csv run_1_2/metrics.csv")
+set_tests_properties(abi_compat_trains_alike PROPERTIES TIMEOUT 300)

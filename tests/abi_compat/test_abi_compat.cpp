@@ -144,7 +144,7 @@ TEST(AbiCompat, The11FieldsBesideGetExtensionAreIgnored) {
   auto env = l.make("env.c_corridor", R"({"defect": "both_ways"})");
   EXPECT_EQ(env->skill_count(), 2u);  // from the extension, not the spec's skill_count of 1
   ASSERT_EQ(env->predicate_hints().size(), 1u);
-  EXPECT_NE(env->predicate_hints()[0].config_json.find("bounds"), std::string::npos);
+  EXPECT_NE(env->predicate_hints()[0].config_json.find("edges"), std::string::npos);
 }
 
 TEST(AbiCompat, UnknownExtensionIdsGiveNull) {

@@ -38,7 +38,8 @@ static const char* const act_names[1] = {"v"};
 static const char* const metric_names[2] = {"success", "steps"};
 static const hlr_skill_info skills[2] = {{sizeof(hlr_skill_info), "go_left", "Walk to the left end."},
                                          {sizeof(hlr_skill_info), "go_right", "Walk to the right end."}};
-static const char* const hint_json = "{\"features\": [0], \"bounds\": [-0.5, 0.0, 0.5]}";
+static const char* const hint_json =
+    "{\"predicates\": [{\"name\": \"x\", \"transform\": \"x\", \"features\": [0], \"edges\": [\"-inf\", -0.5, 0, 0.5, \"inf\"]}]}";
 
 static hlr_status fail(corridor* c, hlr_status st, const char* msg) {
   snprintf(c->error, sizeof c->error, "%s", msg);
