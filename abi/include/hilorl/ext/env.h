@@ -29,8 +29,7 @@ typedef struct hlr_env_skills {
    * open gripper around the cube). Same seed -> same start. An index out of range is an error. */
   hlr_status (*reset)(void* self, uint32_t skill, uint64_t seed, double* obs);
   /* The shaped reward of skill `skill` for the transition of the last step, and whether the skill
-   * has achieved its goal (done = 0 / 1). Before the first step of an episode: reward 0, done 0.
-   * An index out of range is an error. */
+   * has achieved its goal (done = 0 / 1). An index out of range is an error. */
   hlr_status (*status)(void* self, uint32_t skill, double* reward, uint32_t* done);
 } hlr_env_skills;
 
