@@ -50,29 +50,32 @@ json box_json(const hlr_box& b) {
 
 json env_json(Environment& env) {
   const hlr_env_spec& s = env.spec();
+  const EnvCapabilities& caps = env.capabilities();
   json skills = json::array();
-  for (uint32_t k = 0; k < s.skill_count; ++k)
-    skills.push_back({{"index", k}, {"name", s.skills[k].name}, {"description", s.skills[k].description ? s.skills[k].description : ""}});
+  for (uint32_t k = 0; k < env.skill_count(); ++k)
+    skills.push_back({{"index", k}, {"name", caps.skill_names[k]}, {"description", caps.skill_descriptions[k]}});
   json metrics = json::array();
   for (uint32_t m = 0; m < s.metric_count; ++m) metrics.push_back({{"name", s.metric_names[m]}, {"success", m == s.success_metric}});
-  json out = {{"observation", box_json(s.observation)},
-              {"action", box_json(s.action)},
-              {"max_episode_steps", s.max_episode_steps},
-              {"metrics", metrics},
-              {"skills", skills},
-              {"initiation_sets", env.has_initiation()},
-              {"can_save", env.can_save()},
-              {"can_render", env.can_render()}};
-  out["default_predicates"] = s.default_predicates_json ? json::parse(s.default_predicates_json) : json();
-  return out;
+  json hints = json::array();
+  for (const PredicateHint& h : env.predicate_hints()) hints.push_back({{"id", h.component}, {"config", json::parse(h.config_json)}});
+  return {{"observation", box_json(s.observation)},
+          {"action", box_json(s.action)},
+          {"max_episode_steps", s.max_episode_steps},
+          {"metrics", metrics},
+          {"skills", skills},
+          {"initiation_sets", env.has_initiation()},
+          {"can_save", env.can_save()},
+          {"can_render", env.can_render()},
+          {"default_predicates", hints}};
 }
 
 json predicates_json(const Registry& reg, const ComponentRecord& rec, const DescribeOptions& o) {
   Environment env(reg.get(o.env, HLR_KIND_ENV), o.env_config, reg.host());
   std::string config = o.config;
-  if (config == "\"env-default\"" || config == "env-default") {
-    if (!env.spec().default_predicates_json) throw Error(o.env + " has no default predicate configuration");
-    config = env.spec().default_predicates_json;
+  if (config == "env-default") {
+    const std::string* hint = env.predicate_hint(rec.component->id);
+    if (!hint) throw Error(o.env + " has no default configuration for " + rec.component->id);
+    config = *hint;
   }
   PredicateGenerator gen(rec, config, reg.host(), env.spec().observation);
   const hlr_box& obs = env.spec().observation;
@@ -130,11 +133,12 @@ std::string describe_text(const json& d) {
     for (const auto& k : d["skills"]) s << "  " << k["index"] << "  " << str(k["name"]) << "  " << str(k["description"]) << "\n";
     s << "initiation sets: " << (d["initiation_sets"].get<bool>() ? "yes" : "no") << "; save/restore: "
       << (d["can_save"].get<bool>() ? "yes" : "no") << "; render: " << (d["can_render"].get<bool>() ? "yes" : "no") << "\n";
-    if (d["default_predicates"].is_null())
-      s << "default predicates: none\n";
-    else
-      s << "default predicates: yes (`hilorl describe predicates.interval --env " << str(d["id"])
-        << " --config env-default` lists them; --json prints the configuration)\n";
+    s << "default predicates (\"config\": \"env-default\" of these generators):";
+    if (d["default_predicates"].empty()) s << " none";
+    for (const auto& h : d["default_predicates"]) s << " " << str(h["id"]);
+    s << "\n";
+    for (const auto& h : d["default_predicates"])
+      s << "  `hilorl describe " << str(h["id"]) << " --env " << str(d["id"]) << " --config env-default` lists them\n";
   }
   if (d.contains("predicates")) {
     s << "predicates over " << str(d["bound_to"]) << " (" << d["predicates"].size() << "):\n";

@@ -128,17 +128,20 @@ TEST(Experiments, FetchRowsOnOdeDifferFromBulletOnlyInTheEngine) {
   }
 }
 
-// Table 5 fine-tunes a pick_place run: the run's config with the smaller cube, the planner frozen.
+// Table 5 fine-tunes a pick_place run: the run's config with the smaller cube, the planner frozen,
+// the options pre-trained again first (pretrain.fine_tune).
 TEST(Experiments, TheSmallCubeFineTunesTheRunsConfig) {
   const json base = resolve_run_config("", experiment("fetch_pick_place"), {"seed=2"});
   const json c = resolve_run_config_over(base, experiment("fetch_small_cube"), {});
   EXPECT_EQ(c["env"]["config"]["cube_size"], 0.03);
   EXPECT_EQ(c["joint"]["train_planner"], false);
   EXPECT_EQ(c["joint"]["epochs"], 20);
+  EXPECT_EQ(c["pretrain"]["fine_tune"], true);
   json rest = c, from = base;
   rest["env"]["config"].erase("cube_size"), from["env"]["config"].erase("cube_size");
   rest["joint"].erase("train_planner"), from["joint"].erase("train_planner");
-  EXPECT_EQ(rest, from) << "only the cube and the frozen planner change";
+  rest["pretrain"].erase("fine_tune"), from["pretrain"].erase("fine_tune");
+  EXPECT_EQ(rest, from) << "only the cube, the frozen planner and the refresher change";
 }
 
 // The ceiling rows are the learned rows with perfect options: the same environment, planner and

@@ -73,6 +73,9 @@ TEST(Describe, KnownValuesOfHighwayAndTheWaypointsPredicates) {
   ASSERT_EQ(h["skills"].size(), 4u);
   EXPECT_EQ(h["skills"][2]["name"], "merge_left");
   EXPECT_TRUE(h["initiation_sets"].get<bool>());
+  ASSERT_EQ(h["default_predicates"].size(), 1u);
+  EXPECT_EQ(h["default_predicates"][0]["id"], "predicates.interval");
+  EXPECT_TRUE(h["default_predicates"][0]["config"].contains("predicates"));
   bool success_marked = false;
   for (const auto& m : h["metrics"]) success_marked |= m["name"] == "success" && m["success"].get<bool>();
   EXPECT_TRUE(success_marked);
