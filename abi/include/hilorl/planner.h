@@ -54,7 +54,10 @@ typedef struct hlr_planner_api {
   hlr_status (*schedule)(void* self, uint32_t event, uint32_t succeeded, hlr_planner_schedule* out);
   /* The focused input predicates of `option` (indices into the inputs, written to `indices`,
    * up to `capacity`; the total into *count) and a formula over them as text in which input i
-   * appears as "p<i>" (two-call idiom on formula_capacity). A model with no formula writes "". */
+   * appears as "p<i>" (two-call idiom on formula_capacity: *formula_size is the size with the
+   * NUL). A model with no formula writes "". When `capacity` < *count or formula_capacity <
+   * *formula_size the call returns HLR_ERR_BUFFER_TOO_SMALL, having written the first
+   * `capacity` indices and no formula; call again with the sizes it reported. */
   hlr_status (*explain)(void* self, uint32_t option, uint32_t* indices, uint32_t capacity,
                         uint32_t* count, char* formula, uint64_t formula_capacity,
                         uint64_t* formula_size);

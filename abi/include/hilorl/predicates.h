@@ -25,9 +25,12 @@ typedef struct hlr_predicates_api {
   const char* (*last_error)(void* self);
   /* Bind to an observation space; must be called once before anything below. Configuration
    * errors that depend on the space (a feature index out of range) are reported here. The box
-   * is copied; the caller may free it afterwards. */
+   * is copied; the caller may free it afterwards. The host calls count, describe and evaluate
+   * only after bind has succeeded: what they return before is not defined (a plugin may return
+   * 0 / HLR_ERR_STATE), and after a failed bind the host destroys the instance. */
   hlr_status (*bind)(void* self, const hlr_box* observation);
-  /* Number of predicates produced (stable after bind). */
+  /* Number of predicates produced (stable after bind; 0 is allowed, the host then refuses the
+   * stack if every generator has none). */
   uint32_t (*count)(void* self);
   /* Describe predicate i; the strings are valid for the instance's lifetime. */
   hlr_status (*describe)(void* self, uint32_t i, hlr_predicate_info* out);

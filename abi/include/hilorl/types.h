@@ -4,13 +4,23 @@
  *  - Fixed-width types only; no enums as field types (uint32_t constants instead); no C++.
  *  - Every struct that may grow starts with `struct_size` (set by whoever fills it); readers
  *    never read past it, so new fields are only ever appended (minor version bump).
+ *  - A struct the caller hands in to be filled (a spec, an info, stats): the caller zeroes it and
+ *    sets `struct_size` to the size it was built with; the callee writes the fields both sizes
+ *    cover, no byte past the smaller of the two, sets `struct_size` to what it wrote, and leaves
+ *    the rest as the caller set it (so an older caller gets the fields it knows, and a newer
+ *    caller sees from `struct_size` which of its fields an older plugin did not fill).
  *  - Output buffers are allocated by the caller; nothing is freed across the boundary.
  *  - Function tables: every function pointer is required (non-NULL) unless its comment says
  *    "Optional", and then the comment says when it may be NULL.
  *  - Strings are UTF-8, NUL-terminated. A `const char*` returned by a plugin stays valid for the
  *    lifetime of the object it came from unless the function says otherwise.
  *  - Status codes are int32_t; 0 is success. After a failure, `last_error(self)` returns a message
- *    that names what failed; it stays valid until the next call on that instance.
+ *    that names what failed; it stays valid until the next call on that instance. Hosts read it
+ *    only right after a failed call: after a successful one it may return "" or an older message
+ *    (the C++ helper clears it on success).
+ *  - Two-call idiom (buffer, capacity, size): with `buffer` NULL or `capacity` too small, the call
+ *    writes the size needed (strings: with the NUL) to *size, writes nothing to `buffer` and
+ *    returns HLR_ERR_BUFFER_TOO_SMALL; call again with at least that capacity.
  *  - Threads: discovery (the plugin entry, component tables, create) is thread-safe. One instance
  *    is never called concurrently; different instances may be used on different threads.
  *  - Optional capabilities are extensions (ABI 1.2, as CLAP does it): a table's `get_extension(id)`

@@ -29,7 +29,9 @@ typedef struct hlr_env_skills {
    * open gripper around the cube). Same seed -> same start. An index out of range is an error. */
   hlr_status (*reset)(void* self, uint32_t skill, uint64_t seed, double* obs);
   /* The shaped reward of skill `skill` for the transition of the last step, and whether the skill
-   * has achieved its goal (done = 0 / 1). An index out of range is an error. */
+   * has achieved its goal (done = 0 / 1). An index out of range is an error. The host calls it
+   * only after a step (reset or skills.reset, then step): before the episode's first step there
+   * is no transition, and what it returns then is not defined. */
   hlr_status (*status)(void* self, uint32_t skill, double* reward, uint32_t* done);
 } hlr_env_skills;
 
