@@ -126,8 +126,8 @@ void check_abi(Context& ctx) {
   RawLibrary lib(ctx.opt.plugin);
   const hlr_plugin& e = *lib.entry;
   require_major(e);
-  expect(e.struct_size >= sizeof(hlr_plugin), "hlr_plugin.struct_size is " + std::to_string(e.struct_size) +
-                                                  ", smaller than this ABI's " + std::to_string(sizeof(hlr_plugin)));
+  expect(e.struct_size >= kPluginEntryMinSize, "hlr_plugin.struct_size is " + std::to_string(e.struct_size) +
+                                                   ", smaller than ABI 1.1's " + std::to_string(kPluginEntryMinSize));
   expect(e.component_count == 0 || e.components != nullptr, "component_count > 0 but components is NULL");
   std::vector<std::string> problems;
   for (uint32_t i = 0; i < e.component_count; ++i) {

@@ -22,19 +22,6 @@ const char* kind_of(const json& v) {
   return "null";
 }
 
-// Every key of a config object with its default and type; nested objects are walked (their keys
-// named by path, "a.b"), an empty object stands for itself (a free-form config).
-void flatten(const json& obj, const std::string& prefix, json& out) {
-  for (auto it = obj.begin(); it != obj.end(); ++it) {
-    const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
-    if (it.value().is_object() && !it.value().empty()) {
-      flatten(it.value(), key, out);
-      continue;
-    }
-    out.push_back({{"key", key}, {"default", it.value()}, {"type", kind_of(it.value())}});
-  }
-}
-
 // A bound as JSON: infinite bounds as the strings "-inf" / "inf" (JSON has no infinity).
 json bound(double v) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
@@ -95,8 +82,14 @@ json describe_component(const Registry& reg, const std::string& id, const Descri
   const ComponentRecord* rec = reg.find(id);
   if (!rec) throw Error("no component '" + id + "' is loaded (`hilorl plugins` lists them)");
   json d = component_listing(rec->library->entry(), *rec->component, rec->library->path());
+  const hlr_plugin& entry = rec->library->entry();
+  const char* docs_text = config_docs(entry, static_cast<uint32_t>(rec->component - entry.components));
+  const json docs = docs_text ? json::parse(docs_text) : json::object();  // checked at load
   json keys = json::array();
-  flatten(json::parse(rec->component->default_config_json ? rec->component->default_config_json : "{}"), "", keys);
+  for (const auto& [key, value] : config_keys(json::parse(rec->component->default_config_json ? rec->component->default_config_json : "{}"))) {
+    keys.push_back({{"key", key}, {"default", value}, {"type", kind_of(value)}});
+    if (docs.contains(key)) keys.back()["meaning"] = docs[key];
+  }
   d["config"] = keys;
   if (rec->component->kind == HLR_KIND_ENV) {
     Environment env(*rec, o.config, reg.host());
@@ -114,10 +107,10 @@ std::string describe_text(const json& d) {
   s << d["id"].get<std::string>() << " (" << str(d["kind"]) << "): " << str(d["description"]) << "\n"
     << "  plugin " << str(d["plugin"]) << " " << str(d["plugin_version"]) << " (ABI " << str(d["abi_version"]) << "), "
     << str(d["file"]) << "\n";
-  s << "config keys (key, default, type):\n";
+  s << "config keys (key = default (type): meaning):\n";
   for (const auto& k : d["config"]) {
-    s << "  " << str(k["key"]) << " = " << k["default"].dump() << "  (" << str(k["type"]) << ")";
-    if (k.contains("meaning")) s << "  " << str(k["meaning"]);
+    s << "  " << str(k["key"]) << " = " << k["default"].dump() << " (" << str(k["type"]) << ")";
+    if (k.contains("meaning")) s << ": " << str(k["meaning"]);
     s << "\n";
   }
   auto space = [&](const char* title, const json& b) {

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -85,6 +86,29 @@ nlohmann::json component_listing(const hlr_plugin& entry, const hlr_component& c
           {"abi_version", version_string(entry.abi)}};
 }
 
+namespace {
+void add_keys(const nlohmann::json& obj, const std::string& prefix, std::vector<std::pair<std::string, nlohmann::json>>& out) {
+  for (auto it = obj.begin(); it != obj.end(); ++it) {
+    const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
+    if (it.value().is_object() && !it.value().empty())
+      add_keys(it.value(), key, out);
+    else
+      out.emplace_back(key, it.value());
+  }
+}
+}  // namespace
+
+std::vector<std::pair<std::string, nlohmann::json>> config_keys(const nlohmann::json& config) {
+  std::vector<std::pair<std::string, nlohmann::json>> out;
+  add_keys(config, "", out);
+  return out;
+}
+
+const char* config_docs(const hlr_plugin& entry, uint32_t component) {
+  const bool has = entry.struct_size >= offsetof(hlr_plugin, config_docs) + sizeof entry.config_docs && entry.config_docs;
+  return has ? entry.config_docs[component] : nullptr;
+}
+
 std::string ComponentRecord::kind_name() const { return hilorl::kind_name(component->kind); }
 
 namespace {
@@ -96,6 +120,25 @@ bool valid_utf8(const char* s) {
     return true;
   } catch (const nlohmann::json::type_error&) {
     return false;
+  }
+}
+
+// The docs name keys the defaults have, one line of text each (stale docs are refused).
+void check_config_docs(const hlr_component& c, const char* docs, const std::string& path) {
+  const std::string where = "plugin " + path + ": the config docs of component '" + c.id + "'";
+  nlohmann::json d, defaults;
+  try {
+    d = nlohmann::json::parse(docs);
+    defaults = nlohmann::json::parse(c.default_config_json ? c.default_config_json : "{}");
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(where + " (or its defaults) are not valid JSON: " + e.what());
+  }
+  if (!d.is_object()) throw Error(where + " are not a JSON object");
+  const auto keys = config_keys(defaults);
+  for (auto it = d.begin(); it != d.end(); ++it) {
+    if (std::none_of(keys.begin(), keys.end(), [&](const auto& k) { return k.first == it.key(); }))
+      throw Error(where + " name '" + sdk::excerpt(it.key()) + "', which is not a key of its default config");
+    if (!it.value().is_string()) throw Error(where + ": the meaning of '" + it.key() + "' is not a string");
   }
 }
 
@@ -114,9 +157,9 @@ void check_plugin_entry(const hlr_plugin& entry, const std::string& path) {
     throw Error("plugin " + path + " was built for hilorl ABI " + version_string(entry.abi) +
                 " but this runtime has ABI " + version_string(ours) + " (the major versions must match)");
   }
-  if (entry.struct_size < sizeof(hlr_plugin))
+  if (entry.struct_size < kPluginEntryMinSize)
     throw Error("plugin " + path + ": malformed hlr_plugin_entry (struct_size " +
-                std::to_string(entry.struct_size) + ", expected at least " + std::to_string(sizeof(hlr_plugin)) + ")");
+                std::to_string(entry.struct_size) + ", expected at least " + std::to_string(kPluginEntryMinSize) + ")");
   if (!entry.components)
     throw Error("plugin " + path + ": malformed hlr_plugin_entry (component_count " + std::to_string(entry.component_count) +
                 " but components is NULL)");
@@ -131,6 +174,7 @@ void check_plugin_entry(const hlr_plugin& entry, const std::string& path) {
                   "', which is not printable ASCII without spaces (like 'env.highway')");
     if (c.description && !valid_utf8(c.description))
       throw Error("plugin " + path + ": the description of component '" + c.id + "' is not valid UTF-8");
+    if (const char* docs = config_docs(entry, i)) check_config_docs(c, docs, path);
     for (uint32_t j = 0; j < i; ++j)
       if (std::strcmp(entry.components[j].id, c.id) == 0)
         throw Error("component id '" + std::string(c.id) + "' appears twice in " + path);

@@ -167,12 +167,14 @@ class Reach : public sdk::Env {
   double success_ = 0;
 };
 
-const hlr_component kComponents[] = {
+const hilorl::sdk::Component kComponents[] = {
     sdk::env_component<Pendulum>("env.pendulum",
                                  "Gymnasium Pendulum-v1: swing up and balance a pendulum with bounded torque.",
-                                 kPendulumDefaults),
+                                 kPendulumDefaults,
+                                 R"json({"max_episode_steps": "the episode's step limit", "g": "gravity, m/s^2"})json"),
     sdk::env_component<Reach>("env.reach", "Move a point in the plane to a goal (dense reward -distance).",
-                              kReachDefaults),
+                              kReachDefaults,
+                              R"json({"max_episode_steps": "the episode's step limit", "step_size": "the distance one step moves at full action", "goal_radius": "the goal is reached within this distance"})json"),
 };
 
 }  // namespace

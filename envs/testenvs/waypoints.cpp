@@ -238,9 +238,9 @@ class Waypoints final : public Env {
   bool visited_a_ = false, has_key_ = false, success_ = false;
 };
 
-const hlr_component kComponents[] = {hilorl::sdk::env_component<Waypoints>(
+const hilorl::sdk::Component kComponents[] = {hilorl::sdk::env_component<Waypoints>(
     "env.waypoints", "A point that must reach waypoint A, then B (optionally a key first); a known automaton.",
-    kDefaults)};
+    kDefaults, R"json({"key": "a key K must be reached first (K -> A -> B, three skills)", "speed": "the distance one step moves at full action", "radius": "a waypoint is reached within this distance", "max_steps": "the episode's step limit", "min_separation": "the start and the waypoints are drawn at least this far apart, in [0, 1]", "initiation": "declare initiation sets: each skill may start only in its stage"})json")};
 
 }  // namespace
 

@@ -39,7 +39,7 @@ class Nearer final : public Predicates {
   PredicateInfo info_;
 };
 
-const hlr_component kComponents[] = {hilorl::sdk::predicates_component<Nearer>(
+const hilorl::sdk::Component kComponents[] = {hilorl::sdk::predicates_component<Nearer>(
     "predicates.nearer", "True when one distance feature is smaller than another (an expert predicate).",
     R"({"first": "d_a", "second": "d_b", "margin": 0.0})")};
 

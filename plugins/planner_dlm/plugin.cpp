@@ -230,9 +230,27 @@ class DlmPlanner final : public hilorl::sdk::Planner {
   bool restart_at_min_ = true;
 };
 
-const hlr_component kComponents[] = {hilorl::sdk::planner_component<DlmPlanner>(
+const char* const kDocs = R"json({
+    "depth": "D, the number of logic layers (the paper: 7 for highway, 3 for Fetch)",
+    "width": "K, the predicates per layer, a multiple of 4",
+    "breadth": "B, the units' arities 0 .. B-1 (over nullary inputs only arity 0 computes; 1..3 accepted)",
+    "residual": "concatenate each layer's input to its output",
+    "temperature": "tau's start value (the softmax temperature of the rule weights)",
+    "noise": "sigma's start value (the scale of the Gumbel noise in training)",
+    "dropout": "p's start value (the dropout on the rule weights in training)",
+    "temperature_decay": "tau's factor per successful epoch",
+    "noise_decay": "sigma's factor per successful epoch",
+    "dropout_decay": "p's factor per successful epoch",
+    "temperature_min": "tau's floor: reaching it restarts the schedule (restart_at_min) or holds there",
+    "restart_at_min": "true: tau at temperature_min means the run failed and the schedule restarts; false: tau stops there",
+    "eval": "\"hard\" (the argmax circuit) or \"soft\" (softmax(theta / tau), noise-free) when not training",
+    "explain_max_channels": "the most head inputs explain() may combine",
+    "noise_cache_mb": "keep the training noise factors for backward up to this many MiB, else regenerate them"
+})json";
+
+const hilorl::sdk::Component kComponents[] = {hilorl::sdk::planner_component<DlmPlanner>(
     kId, "Differentiable Logic Machine over nullary predicates with a linear head to one logit per option.",
-    kDefaults)};
+    kDefaults, kDocs)};
 
 }  // namespace
 

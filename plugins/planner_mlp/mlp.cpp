@@ -177,8 +177,15 @@ class MlpPlanner final : public hilorl::sdk::Planner {
   std::vector<double> train_x_;
 };
 
-const hlr_component kComponents[] = {hilorl::sdk::planner_component<MlpPlanner>(
-    kId, "MLP planner over the input predicates: the neural baseline (no formula in explain).", kDefaults)};
+const char* const kDocs = R"json({
+    "hidden": "hidden layer sizes ([] = linear)",
+    "activation": "\"relu\", \"tanh\" or \"identity\"",
+    "output_scale": "scale of the output layer's initial weights (logits start near 0)",
+    "explain_top": "how many inputs explain() returns (those with the largest first-layer weights)"
+})json";
+
+const hilorl::sdk::Component kComponents[] = {hilorl::sdk::planner_component<MlpPlanner>(
+    kId, "MLP planner over the input predicates: the neural baseline (no formula in explain).", kDefaults, kDocs)};
 
 }  // namespace
 

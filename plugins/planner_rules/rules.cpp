@@ -269,8 +269,15 @@ class RulesPlanner final : public hilorl::sdk::Planner {
   double logit_ = 20;
 };
 
-const hlr_component kComponents[] = {hilorl::sdk::planner_component<RulesPlanner>(
-    kId, "Hand-written planner: ordered rules 'option <- formula over the input predicates' (learns nothing).", kDefaults)};
+const char* const kDocs = R"json({
+    "rules": "[{\"option\": i, \"when\": \"FORMULA\"}, ...] over the inputs p<i>, tried in order",
+    "default": "the option chosen when no rule holds",
+    "logit": "the chosen option's logit (the others get 0); 20 makes the softmax deterministic too"
+})json";
+
+const hilorl::sdk::Component kComponents[] = {hilorl::sdk::planner_component<RulesPlanner>(
+    kId, "Hand-written planner: ordered rules 'option <- formula over the input predicates' (learns nothing).", kDefaults,
+    kDocs)};
 
 }  // namespace
 

@@ -25,11 +25,39 @@ class DdpgPolicy : public sdk::Policy {
   ddpg::Ddpg engine_;
 };
 
-const hlr_component kComponents[] = {sdk::policy_component<DdpgPolicy>(
+const char* const kDocs = R"json({
+    "actor_hidden": "hidden widths of the actor (ReLU)",
+    "critic_hidden": "hidden widths of each critic (ReLU)",
+    "actor_lr": "Adam learning rate of the actor",
+    "critic_lr": "Adam learning rate of the critics",
+    "gamma": "discount (paper: 0.99 highway, 0.95 Fetch)",
+    "tau": "Polyak factor: target = (1 - tau) target + tau online",
+    "batch_size": "transitions per update",
+    "buffer_size": "replay ring capacity (allocated at bind: 4 bytes x (2 obs + act + 2) each)",
+    "warmup_steps": "transitions observed before the first update",
+    "random_warmup": "explore with uniform random actions during the warm-up",
+    "twin_critics": "TD3: two critics, the target takes their minimum",
+    "policy_delay": "TD3: actor and target updates every this many critic updates (1 = DDPG)",
+    "target_smoothing": "TD3: noise on the target action",
+    "target_noise": "std of the target-action noise, in half-ranges of the action box",
+    "target_noise_clip": "that noise is clipped to +- this",
+    "noise": "exploration noise: \"gaussian\", \"ou\" (Ornstein-Uhlenbeck) or \"none\"",
+    "noise_std": "Gaussian std, or OU sigma, in half-ranges of the action box",
+    "ou_theta": "OU mean reversion",
+    "ou_dt": "OU time step",
+    "normalize_obs": "running mean / std normalisation of observations (actor and critics)",
+    "obs_clip": "normalised observations are clipped to +- this",
+    "reward_scale": "rewards are multiplied by this in the TD target",
+    "weight_decay": "decoupled (AdamW) weight decay for all networks",
+    "max_grad_norm": "> 0: clip each network's gradient to this global L2 norm",
+    "seed": ">= 0 overrides the seed given to bind"
+})json";
+
+const hilorl::sdk::Component kComponents[] = {sdk::policy_component<DdpgPolicy>(
     "policy.ddpg",
     "DDPG with TD3 switches (twin critics, target smoothing, delayed actor), Gaussian or OU noise, "
     "observation normalisation, replay ring buffer.",
-    ddpg::kDefaultsJson)};
+    ddpg::kDefaultsJson, kDocs)};
 
 }  // namespace
 

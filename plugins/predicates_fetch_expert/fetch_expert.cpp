@@ -121,7 +121,7 @@ class FetchExpertPredicates final : public hilorl::sdk::Predicates {
   bool bound_ = false;
 };
 
-const char* const kScriptedDefaults = R"({"gain": 15.0, "hover": 0.06, "lift_extra": 0.04, "phase": "all"})";
+const char* const kScriptedDefaults = R"json({"gain": 15.0, "hover": 0.06, "lift_extra": 0.04, "phase": "all"})json";
 
 // The scripted controller as a policy (it learns nothing): a reference for rollouts and tests,
 // and with a `phase` one perfect option per skill, for a planner over perfect options.
@@ -207,19 +207,20 @@ class FetchScriptedPolicy final : public hilorl::sdk::Policy {
   bool bound_ = false;
 };
 
-const hlr_component kComponents[] = {
+const hilorl::sdk::Component kComponents[] = {
     hilorl::sdk::predicates_component<FetchExpertPredicates>(
         "predicates.fetch_expert",
         "The paper's Fetch expert predicates (Eq. 5): L1 object-gripper distance plus the finger-gap "
         "term within a tolerance, for the gaps of 'can grab' and 'is holding'.",
-        kExpertDefaults),
+        kExpertDefaults, R"json({"predicates": "the expert predicates: [{\"name\", \"t\" (the L1 object-gripper distance bound), \"err\" (the finger-gap tolerance), \"meaning\"}, ...] (Eq. 5)"})json"),
     hilorl::sdk::policy_component<FetchScriptedPolicy>(
         "policy.fetch_scripted",
         "A scripted Fetch pick-and-place controller (above the cube, open, descend, close, lift, carry). "
         "phase: 'all' (the whole task) or one skill ('approach', 'grab', 'lift', 'reach'), which does only "
         "that part and stands still outside it: a perfect option. Fixed: update() changes nothing and "
         "reports zero updates.",
-        kScriptedDefaults)};
+        kScriptedDefaults,
+        R"({"gain": "the proportional gain from position error to the motion command", "hover": "m above the cube the gripper comes to before it descends", "lift_extra": "m above the lift height the cube is raised to", "phase": "\"all\" (the whole task) or one skill: \"approach\", \"grab\", \"lift\" or \"reach\""})")};
 
 }  // namespace
 

@@ -256,9 +256,13 @@ class IntervalPredicates final : public hilorl::sdk::Predicates {
   bool bound_ = false;
 };
 
-const hlr_component kComponents[] = {hilorl::sdk::predicates_component<IntervalPredicates>(
+const char* const kDocs = R"json({
+    "predicates": "the predicate groups: [{\"name\", \"transform\" (x, x+y, x-y, x+y+z, x+y-z or flag), \"features\" (observation names), \"abs\", \"edges\"}, ...], one predicate per interval [edge_i, edge_i+1) (plugins/predicates_interval/README.md)"
+})json";
+
+const hilorl::sdk::Component kComponents[] = {hilorl::sdk::predicates_component<IntervalPredicates>(
     kId, "Interval predicates over x, x+y, x-y, x+y+z, x+y-z of observation features (optionally |.|), plus flags.",
-    kDefaults)};
+    kDefaults, kDocs)};
 
 }  // namespace
 

@@ -48,6 +48,8 @@ TEST(Describe, EveryShippedComponentWithEveryConfigKeyAndObservationFeature) {
     for (const auto& k : d["config"]) {
       got.insert(k["key"].get<std::string>());
       EXPECT_FALSE(k["type"].get<std::string>().empty()) << id;
+      // Every shipped component says what each of its keys means.
+      EXPECT_FALSE(k.value("meaning", "").empty()) << id << ": " << k["key"];
     }
     EXPECT_EQ(got, want) << id;
     const std::string text = describe_text(d);

@@ -1,6 +1,8 @@
 // The loader's error paths, each naming the culprit, and the registry's search path.
 #include <gtest/gtest.h>
 
+#include <cstddef>
+
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
@@ -160,15 +162,35 @@ struct Descriptor {
   hlr_component components[2] = {
       {sizeof(hlr_component), HLR_KIND_ENV, "env.a", "A.", "{}", &no_create, &kApi},
       {sizeof(hlr_component), HLR_KIND_POLICY, "policy.b", "B.", "{}", &no_create, &kApi}};
-  hlr_plugin entry{sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "mem", "0.1.0", nullptr, nullptr, 2, nullptr};
+  const char* docs[2] = {nullptr, nullptr};
+  hlr_plugin entry{sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "mem", "0.1.0", nullptr, nullptr, 2, nullptr, nullptr};
   bool no_table = false;
   std::string check() {
     entry.components = no_table ? nullptr : components;  // set here: a copy's points at its own
+    entry.config_docs = docs;
     return error_of([&] { check_plugin_entry(entry, "mem.so"); });
   }
 };
 
 }  // namespace
+
+TEST(PluginEntry, ConfigDocsNameOnlyKeysOfTheDefaults) {
+  Descriptor d;
+  d.components[0].default_config_json = R"({"speed": 1, "motion": {"gain": 2}})";
+  d.docs[0] = R"({"speed": "m/s", "motion.gain": "per metre"})";
+  EXPECT_EQ(d.check(), "");
+  d.docs[0] = R"({"sped": "m/s"})";
+  EXPECT_EQ(d.check(), "plugin mem.so: the config docs of component 'env.a' name 'sped', which is not a key of its default config");
+  d.docs[0] = R"({"motion": "an object"})";  // a nested object is documented by its keys
+  EXPECT_NE(d.check().find("name 'motion', which is not a key"), std::string::npos) << d.check();
+  d.docs[0] = R"({"speed": 3})";
+  EXPECT_EQ(d.check(), "plugin mem.so: the config docs of component 'env.a': the meaning of 'speed' is not a string");
+  d.docs[0] = "{speed";
+  EXPECT_NE(d.check().find("the config docs of component 'env.a' (or its defaults) are not valid JSON"), std::string::npos);
+  // An entry of ABI 1.1 has no such field: it is not read, and the entry still loads.
+  d.entry.struct_size = offsetof(hlr_plugin, config_docs);
+  EXPECT_EQ(d.check(), "");
+}
 
 TEST(PluginEntry, TheLoadersChecksRunOnADescriptorInMemory) {
   EXPECT_EQ(Descriptor().check(), "");
@@ -176,7 +198,7 @@ TEST(PluginEntry, TheLoadersChecksRunOnADescriptorInMemory) {
   d.entry.abi.major += 1;
   EXPECT_NE(d.check().find("plugin mem.so was built for hilorl ABI"), std::string::npos) << d.check();
   d = Descriptor();
-  d.entry.struct_size = sizeof(hlr_plugin) - 4;
+  d.entry.struct_size = kPluginEntryMinSize - 4;
   EXPECT_NE(d.check().find("mem.so: malformed hlr_plugin_entry (struct_size"), std::string::npos) << d.check();
   d = Descriptor();
   d.no_table = true;

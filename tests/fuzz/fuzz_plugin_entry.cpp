@@ -58,6 +58,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   entry.component_count = static_cast<uint32_t>(components.size());
   static const hlr_component kNone{};  // a plugin without components still has a table pointer
   entry.components = flags & 4 ? nullptr : components.empty() ? &kNone : components.data();
+  std::vector<const char*> docs(components.size());
+  for (auto& d : docs) d = text(120, in.take<uint8_t>() & 1);
+  entry.config_docs = flags & 8 ? docs.data() : nullptr;
   try {
     hilorl::check_plugin_entry(entry, "fuzz.so");
   } catch (const hilorl::Error&) {

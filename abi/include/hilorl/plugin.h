@@ -47,7 +47,7 @@ typedef struct hlr_component {
   /* Required: the function table for instances: const hlr_env_api*, const hlr_predicates_api*,
    * const hlr_policy_api* or const hlr_planner_api*, according to `kind`. */
   const void* api;
-} hlr_component;
+} hlr_component;  /* never grows: plugins hand out arrays of it */
 
 typedef struct hlr_plugin {
   uint32_t struct_size;
@@ -60,6 +60,11 @@ typedef struct hlr_plugin {
   void (*deinit)(void);
   uint32_t component_count;
   const hlr_component* components;
+  /* Optional (NULL; ABI 1.2, read only when struct_size covers it): what each component's config
+   * keys mean. component_count entries, parallel to `components`, each NULL or a JSON object from
+   * key paths of that component's default_config_json ("a.b" for a key of a nested object) to one
+   * line of text. `hilorl describe` shows them; the host refuses a key the defaults lack. */
+  const char* const* config_docs;
 } hlr_plugin;
 
 #define HLR_PLUGIN_ENTRY_SYMBOL "hlr_plugin_entry"

@@ -29,6 +29,29 @@ const char* const kFetchDefaultsJson = R"({
   "chained_skill_starts": false
 })";
 
+const char* const kFetchDocsJson = R"json({
+    "task": "\"pick_place\", \"pick_place_corner\" or \"pick_lift_place\"",
+    "cube_size": "side of the cube, m (0.05 = the gym's)",
+    "cube_mass": "kg",
+    "max_episode_steps": "the episode's step limit; 0 = the task's own (pick_place 50, the composite tasks 100)",
+    "lift_height": "m: the height the composite tasks must lift the cube above (and lift's target)",
+    "distance_threshold": "m: the cube within this of the goal is success",
+    "target_range": "m: the goal's offset range around the gripper's start",
+    "obj_range": "m: the cube's offset range on the table",
+    "goal_in_air_probability": "the share of goals placed above the table",
+    "goal_air_max": "m: a goal in the air is lifted by U(0, this)",
+    "finger_force": "N: the force cap of the finger servos (a closed grasp squeezes with it)",
+    "friction": "friction coefficient of the finger pads and the cube",
+    "solver_iterations": "constraint solver iterations per substep",
+    "substeps": "physics substeps per environment step",
+    "timestep": "s per physics substep (20 x 0.002 s = 25 Hz steps)",
+    "reward": "\"sparse\" (the gym's: -1 per step until success) or \"progress\" (sparse plus progress_scale x the change of the task progress)",
+    "progress_scale": "the weight of the progress term with reward \"progress\"",
+    "terminate_on_success": "success ends the episode",
+    "initiation_sets": "declare the skills' initiation sets (approach while not held, grab around the cube, lift while held low, reach once lifted)",
+    "chained_skill_starts": "each skill's start states also cover what the skill before it hands over"
+})json";
+
 namespace {
 double positive(const sdk::Config& c, const char* key, double lo, double hi) {
   double v = c.get<double>(key);

@@ -99,15 +99,16 @@ struct Key {
   const char* name;
   void (*read)(const sdk::Config&, const char* key, highway::Config&);
   json (*default_value)(const highway::Config&);
+  const char* meaning;  // one line for `hilorl describe`
 };
 
 template <auto Field>
-constexpr Key key(const char* name) {
+constexpr Key key(const char* name, const char* meaning) {
   return {name, [](const sdk::Config& c, const char* k, highway::Config& h) { read_into(c, k, h.*Field); },
-          [](const highway::Config& h) { return default_json(h.*Field); }};
+          [](const highway::Config& h) { return default_json(h.*Field); }, meaning};
 }
 // Every field of highway::Config is the config key of the same name.
-#define HIGHWAY_KEY(field) key<&highway::Config::field>(#field)
+#define HIGHWAY_KEY(field, meaning) key<&highway::Config::field>(#field, meaning)
 
 // initial_lane_id: null (a random lane, -1 in highway::Config) or a lane index.
 void read_initial_lane(const sdk::Config& c, const char* key, highway::Config& h) {
@@ -122,45 +123,55 @@ json default_initial_lane(const highway::Config& h) { return h.initial_lane_id <
 // highway::Config's: highway-env's values (HighwayEnv 1.12, highway-v0) except where README.md
 // says why.
 const Key kKeys[] = {
-    HIGHWAY_KEY(scenario),
-    HIGHWAY_KEY(observation),
-    HIGHWAY_KEY(lanes_count),
-    HIGHWAY_KEY(vehicles_count),
-    HIGHWAY_KEY(vehicles_density),
-    HIGHWAY_KEY(simulation_frequency),
-    HIGHWAY_KEY(policy_frequency),
-    HIGHWAY_KEY(duration),
-    HIGHWAY_KEY(ego_spacing),
-    {"initial_lane_id", &read_initial_lane, &default_initial_lane},
-    HIGHWAY_KEY(ego_initial_speed),
-    HIGHWAY_KEY(collision_reward),
-    HIGHWAY_KEY(right_lane_reward),
-    HIGHWAY_KEY(high_speed_reward),
-    HIGHWAY_KEY(reward_speed_range),
-    HIGHWAY_KEY(normalize_reward),
-    HIGHWAY_KEY(offroad_terminal),
-    HIGHWAY_KEY(other_vehicles_check_collisions),
-    HIGHWAY_KEY(acceleration_range),
-    HIGHWAY_KEY(steering_range),
-    HIGHWAY_KEY(steering_mode),
-    HIGHWAY_KEY(lateral_speed_max),
-    HIGHWAY_KEY(ego_speed_range),
-    HIGHWAY_KEY(lane_width),
-    HIGHWAY_KEY(road_length),
-    HIGHWAY_KEY(speed_limit),
-    HIGHWAY_KEY(perception_distance),
-    HIGHWAY_KEY(merge_safe_braking),
-    HIGHWAY_KEY(accelerate_headway),
-    HIGHWAY_KEY(accelerate_holds_lane),
-    HIGHWAY_KEY(accelerate_crash_reward),
-    HIGHWAY_KEY(overtake_distance_range),
-    HIGHWAY_KEY(overtake_speed_range),
-    HIGHWAY_KEY(success_reward),
-    HIGHWAY_KEY(terminate_on_success),
-    HIGHWAY_KEY(collision_culling),
-    HIGHWAY_KEY(compat),
+    HIGHWAY_KEY(scenario, "\"highway\" (traffic on a multi-lane road) or \"overtake\" (pass one slow car)"),
+    HIGHWAY_KEY(observation, "\"relational\" (the paper's R^25 plus tail: the ego and its four neighbours relative to it) or \"kinematics\" (highway-env's)"),
+    HIGHWAY_KEY(lanes_count, "number of lanes, 1..30"),
+    HIGHWAY_KEY(vehicles_count, "other cars (highway scenario)"),
+    HIGHWAY_KEY(vehicles_density, "traffic density: the gaps between spawned cars scale with 1 / density"),
+    HIGHWAY_KEY(simulation_frequency, "simulation steps per second (Hz)"),
+    HIGHWAY_KEY(policy_frequency, "decisions per second (Hz), at most the simulation frequency"),
+    HIGHWAY_KEY(duration, "episode length in seconds: max_episode_steps = duration x policy_frequency"),
+    HIGHWAY_KEY(ego_spacing, "the spacing of the ego's spawn among the traffic"),
+    {"initial_lane_id", &read_initial_lane, &default_initial_lane, "the ego's start lane (0 = leftmost); null = a random lane"},
+    HIGHWAY_KEY(ego_initial_speed, "the ego's start speed, m/s"),
+    HIGHWAY_KEY(collision_reward, "reward weight of a crash"),
+    HIGHWAY_KEY(right_lane_reward, "reward weight of driving in the rightmost lane"),
+    HIGHWAY_KEY(high_speed_reward, "reward weight of the forward speed within reward_speed_range"),
+    HIGHWAY_KEY(reward_speed_range, "[low, high] m/s: the forward speed mapped to [0, 1] for the speed reward"),
+    HIGHWAY_KEY(normalize_reward, "map the reward to [0, 1]"),
+    HIGHWAY_KEY(offroad_terminal, "leaving the road ends the episode (counted as crashed)"),
+    HIGHWAY_KEY(other_vehicles_check_collisions, "false: only pairs with the ego collide (highway-fast)"),
+    HIGHWAY_KEY(acceleration_range, "[low, high] m/s^2 for action[0] = -1 .. 1"),
+    HIGHWAY_KEY(steering_range, "[low, high] rad for action[1] = -1 .. 1 (angle mode); the steering limit in lateral_speed mode"),
+    HIGHWAY_KEY(steering_mode, "\"angle\" (highway-env) or \"lateral_speed\" (action[1] commands a lateral speed; the hilorl preset)"),
+    HIGHWAY_KEY(lateral_speed_max, "m/s for action[1] = +-1 in lateral_speed mode"),
+    HIGHWAY_KEY(ego_speed_range, "[low, high] m/s: the ego's speed is kept within it"),
+    HIGHWAY_KEY(lane_width, "m"),
+    HIGHWAY_KEY(road_length, "m"),
+    HIGHWAY_KEY(speed_limit, "m/s: the traffic's target speeds stay at or below it"),
+    HIGHWAY_KEY(perception_distance, "m: cars further away are not observed"),
+    HIGHWAY_KEY(merge_safe_braking, "m/s^2: a merge may start (its initiation set) when neither the new follower nor the ego would brake harder than this"),
+    HIGHWAY_KEY(accelerate_headway, "s: the time gap at which accelerate's goal follows a car ahead, and below which its time-gap penalty starts"),
+    HIGHWAY_KEY(accelerate_holds_lane, "true: accelerate's lane error is measured to the lane its episode started in"),
+    HIGHWAY_KEY(accelerate_crash_reward, "accelerate's skill reward on a crash (the other skills': -3)"),
+    HIGHWAY_KEY(overtake_distance_range, "[low, high] m: the slow car's start distance ahead (overtake scenario)"),
+    HIGHWAY_KEY(overtake_speed_range, "[low, high] m/s: the slow car's speed (overtake scenario)"),
+    HIGHWAY_KEY(success_reward, "added on the step that succeeds (overtake)"),
+    HIGHWAY_KEY(terminate_on_success, "an overtake success ends the episode"),
+    HIGHWAY_KEY(collision_culling, "\"sweep\", \"fcl_broadphase\" or \"all_pairs\": which pairs are tested; the same results at different speeds"),
+    HIGHWAY_KEY(compat, "\"highway-env\": highway-env 1.12's behaviour wherever this simulation differs (needs steering_mode \"angle\"); \"none\""),
 };
 #undef HIGHWAY_KEY
+
+// What each key means, for `hilorl describe`.
+const char* docs_json() {
+  static const std::string text = [] {
+    json j = json::object();
+    for (const Key& k : kKeys) j[k.name] = k.meaning;
+    return j.dump();
+  }();
+  return text.c_str();
+}
 
 // The component's default config: every key with highway::Config's default.
 const char* defaults_json() {
@@ -247,9 +258,9 @@ class HighwayEnv : public sdk::Env {
   highway::Sim sim_;
 };
 
-const hlr_component kComponents[] = {sdk::env_component<HighwayEnv>(
+const hilorl::sdk::Component kComponents[] = {sdk::env_component<HighwayEnv>(
     kId, "Highway driving among IDM / MOBIL traffic with a continuous kinematic-bicycle ego (HiLoRL section 4.1).",
-    defaults_json())};
+    defaults_json(), docs_json())};
 
 }  // namespace
 

@@ -280,6 +280,8 @@ static const hlr_env_api api = {sizeof(hlr_env_api), destroy, last_error, get_sp
                                 NULL, NULL, NULL, NULL, NULL, NULL, get_extension};
 #define CORRIDOR_ID "env.c_corridor"
 #define CORRIDOR_DEFAULTS "{\"motion\": {\"speed\": 0.1}, \"defect\": \"\"}"
+/* What each key means (ABI 1.2's config_docs_json, a nested key by its path). */
+#define CORRIDOR_DOCS "{\"motion.speed\": \"the distance one step moves\", \"defect\": \"a deliberate defect for the tests, \\\"\\\" = none\"}"
 
 /* The config through the host's service: no JSON parser in this plugin. */
 static hlr_status create(const char* config, const hlr_host* host, void** self, char* error, uint32_t cap) {
@@ -324,6 +326,13 @@ static hlr_status create(const char* config, const hlr_host* host, void** self, 
 static const hlr_component components[] = {{sizeof(hlr_component), HLR_KIND_ENV, CORRIDOR_ID,
                                             "A 1-D corridor with two skills (a test fixture).", CORRIDOR_DEFAULTS,
                                             create, &api}};
+#ifndef CORRIDOR_ABI_1_1
+static const char* const corridor_docs[] = {CORRIDOR_DOCS};
+#endif
 
 HLR_EXPORT const hlr_plugin hlr_plugin_entry = {sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "c-corridor", "1.0.0", NULL,
-                                                NULL, 1, components};
+                                                NULL, 1, components
+#ifndef CORRIDOR_ABI_1_1
+                                                , corridor_docs
+#endif
+};

@@ -367,4 +367,5 @@ static const hlr_component components[] = {{sizeof(hlr_component), HLR_KIND_ENV,
 };
 
 HLR_EXPORT const hlr_plugin hlr_plugin_entry = {sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "point-broken", "1.0.0",
-                                                NULL, NULL, sizeof components / sizeof components[0], components};
+                                                NULL, NULL, sizeof components / sizeof components[0], components,
+                                                NULL};

@@ -349,7 +349,7 @@ class TanhPlanner final : public Planner {
   bool trained_ = false;
 };
 
-const hlr_component kComponents[] = {
+const hilorl::sdk::Component kComponents[] = {
 #if defined(MODELS_OK) || defined(PRED_RANGE) || defined(PRED_BATCH)
     predicates_component<SoftSign>("predicates.soft_sign", "Soft 'above the middle' predicates, one per feature.",
                                    R"({"sharpness": 4.0})"),

@@ -64,4 +64,4 @@ static hlr_status sg_create(const char* config, const hlr_host* host, void** sel
 static const hlr_component components[] = {{sizeof(hlr_component), HLR_KIND_PREDICATES, "predicates.leaky_sign",
                                             "One predicate per feature: x_i > 0.", "{}", sg_create, &sg_api}};
 HLR_EXPORT const hlr_plugin hlr_plugin_entry = {sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "leaky-sign", "1.0.0",
-                                                NULL, NULL, 1, components};
+                                                NULL, NULL, 1, components, NULL};

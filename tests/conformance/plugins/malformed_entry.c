@@ -17,8 +17,8 @@ static const hlr_component components[] = {
     {sizeof(hlr_component), HLR_KIND_PREDICATES, "predicates.no_api", "A component without a function table.", "{}",
      nop_create, NULL}};
 HLR_EXPORT const hlr_plugin hlr_plugin_entry = {sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "null-api", "1.0.0", NULL, NULL,
-                                                1, components};
+                                                1, components, NULL};
 #else
 HLR_EXPORT const hlr_plugin hlr_plugin_entry = {sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "null-components", "1.0.0",
-                                                NULL, NULL, 3, NULL};
+                                                NULL, NULL, 3, NULL, NULL};
 #endif

@@ -19,4 +19,4 @@ static const hlr_component components[] = {
     {sizeof(hlr_component), HLR_KIND_PREDICATES, "predicates.future", "From the future.", "{}", nop_create, &nop_api}};
 
 HLR_EXPORT const hlr_plugin hlr_plugin_entry = {
-    sizeof(hlr_plugin), {HLR_ABI_VERSION_MAJOR + 1u, 0, 0}, "future-abi", "2.0.0", NULL, NULL, 1, components};
+    sizeof(hlr_plugin), {HLR_ABI_VERSION_MAJOR + 1u, 0, 0}, "future-abi", "2.0.0", NULL, NULL, 1, components, NULL};

@@ -64,4 +64,4 @@ static const hlr_component components[] = {{sizeof(hlr_component), HLR_KIND_PRED
                                             sign_create, &sign_api}};
 
 HLR_EXPORT const hlr_plugin hlr_plugin_entry = {sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "c-sign", "1.0.0", NULL,
-                                                NULL, 1, components};
+                                                NULL, 1, components, NULL};

@@ -9,6 +9,6 @@ struct Dup final : Predicates {
   const PredicateInfo& describe(uint32_t) const override { throw Error(HLR_ERR_INVALID_ARGUMENT, "none"); }
   void evaluate(uint32_t, const double*, double*) override {}
 };
-const hlr_component kComponents[] = {predicates_component<Dup>("predicates.dup", "A duplicate id.", "{}")};
+const hilorl::sdk::Component kComponents[] = {predicates_component<Dup>("predicates.dup", "A duplicate id.", "{}")};
 }  // namespace
 HLR_SDK_PLUGIN("dup", "0.0.1", kComponents)

@@ -203,4 +203,4 @@ static const hlr_component components[] = {
      &pred_api}};
 
 HLR_EXPORT const hlr_plugin hlr_plugin_entry = {sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, "faulty", "1.0.0", NULL,
-                                                NULL, 2, components};
+                                                NULL, 2, components, NULL};

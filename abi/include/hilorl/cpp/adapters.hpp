@@ -493,6 +493,12 @@ struct PlannerAdapter : detail::Instance<T> {
 
 // ---------------------------------------------------------------- component descriptors
 
+// A component descriptor and what its config keys mean (the entry's config_docs).
+struct Component {
+  hlr_component component;
+  const char* docs = nullptr;
+};
+
 template <class T, template <class> class Adapter, uint32_t Kind>
 struct ComponentOf {
   static inline const char* id = nullptr;
@@ -501,38 +507,51 @@ struct ComponentOf {
                            uint32_t cap) noexcept {
     return detail::create<T, Adapter<T>>(id, defaults, config, host, self, err, cap);
   }
-  static hlr_component make(const char* id_, const char* description, const char* defaults_) {
+  static Component make(const char* id_, const char* description, const char* defaults_, const char* docs) {
     id = id_;
     defaults = defaults_;
-    return hlr_component{sizeof(hlr_component), Kind, id_, description, defaults_, &create,
-                         &Adapter<T>::api};
+    return {hlr_component{sizeof(hlr_component), Kind, id_, description, defaults_, &create, &Adapter<T>::api}, docs};
   }
 };
 
+// `docs`: what each config key means, a JSON object from key path to one line (or nullptr).
 template <class T>
-hlr_component env_component(const char* id, const char* description, const char* defaults) {
-  return ComponentOf<T, EnvAdapter, HLR_KIND_ENV>::make(id, description, defaults);
+Component env_component(const char* id, const char* description, const char* defaults, const char* docs = nullptr) {
+  return ComponentOf<T, EnvAdapter, HLR_KIND_ENV>::make(id, description, defaults, docs);
 }
 template <class T>
-hlr_component predicates_component(const char* id, const char* description, const char* defaults) {
-  return ComponentOf<T, PredicatesAdapter, HLR_KIND_PREDICATES>::make(id, description, defaults);
+Component predicates_component(const char* id, const char* description, const char* defaults,
+                               const char* docs = nullptr) {
+  return ComponentOf<T, PredicatesAdapter, HLR_KIND_PREDICATES>::make(id, description, defaults, docs);
 }
 template <class T>
-hlr_component policy_component(const char* id, const char* description, const char* defaults) {
-  return ComponentOf<T, PolicyAdapter, HLR_KIND_POLICY>::make(id, description, defaults);
+Component policy_component(const char* id, const char* description, const char* defaults, const char* docs = nullptr) {
+  return ComponentOf<T, PolicyAdapter, HLR_KIND_POLICY>::make(id, description, defaults, docs);
 }
 template <class T>
-hlr_component planner_component(const char* id, const char* description, const char* defaults) {
-  return ComponentOf<T, PlannerAdapter, HLR_KIND_PLANNER>::make(id, description, defaults);
+Component planner_component(const char* id, const char* description, const char* defaults, const char* docs = nullptr) {
+  return ComponentOf<T, PlannerAdapter, HLR_KIND_PLANNER>::make(id, description, defaults, docs);
 }
+
+// The entry's two parallel tables, from the plugin's array of Component.
+template <size_t N>
+struct PluginTables {
+  hlr_component components[N];
+  const char* docs[N];
+  explicit PluginTables(const Component (&in)[N]) {
+    for (size_t i = 0; i < N; ++i) components[i] = in[i].component, docs[i] = in[i].docs;
+  }
+};
 
 }  // namespace hilorl::sdk
 
-// Define the exported entry of a plugin from a static array of hlr_component.
-#define HLR_SDK_PLUGIN(NAME, VERSION, COMPONENTS)                                       \
-  extern "C" HLR_EXPORT const hlr_plugin hlr_plugin_entry;                             \
-  extern "C" HLR_EXPORT const hlr_plugin hlr_plugin_entry = {                          \
-      sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, NAME, VERSION, nullptr, nullptr,        \
-      static_cast<uint32_t>(sizeof(COMPONENTS) / sizeof((COMPONENTS)[0])), COMPONENTS};
+// Define the exported entry of a plugin from a static array of hilorl::sdk::Component.
+#define HLR_SDK_PLUGIN(NAME, VERSION, COMPONENTS)                                                          \
+  static const hilorl::sdk::PluginTables<sizeof(COMPONENTS) / sizeof((COMPONENTS)[0])> hlr_sdk_tables{COMPONENTS}; \
+  extern "C" HLR_EXPORT const hlr_plugin hlr_plugin_entry;                                                \
+  extern "C" HLR_EXPORT const hlr_plugin hlr_plugin_entry = {                                             \
+      sizeof(hlr_plugin), HLR_ABI_VERSION_INIT, NAME, VERSION, nullptr, nullptr,                           \
+      static_cast<uint32_t>(sizeof(COMPONENTS) / sizeof((COMPONENTS)[0])), hlr_sdk_tables.components,       \
+      hlr_sdk_tables.docs};
 
 #endif

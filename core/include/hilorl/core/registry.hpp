@@ -7,6 +7,7 @@
 // warning; a bad explicit path is an error.
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <string>
 #include <vector>
@@ -54,6 +55,16 @@ const char* kind_name(uint32_t kind);
 // What `hilorl plugins` lists of a component of the plugin `entry` loaded from `file`: kind, id,
 // description, file, plugin name and version, ABI version.
 nlohmann::json component_listing(const hlr_plugin& entry, const hlr_component& c, const std::string& file);
+
+// The keys of a config object with their values: key paths ("a.b" for a key of a nested object;
+// an empty object is a key itself, a free-form config), in the object's order.
+std::vector<std::pair<std::string, nlohmann::json>> config_keys(const nlohmann::json& config);
+// The smallest entry a plugin may export: ABI 1.0 / 1.1's hlr_plugin, which ends with the
+// component table; the fields appended since are read only when struct_size covers them.
+inline constexpr size_t kPluginEntryMinSize = offsetof(hlr_plugin, config_docs);
+
+// What the config keys of the entry's component `component` mean (ABI 1.2), or nullptr.
+const char* config_docs(const hlr_plugin& entry, uint32_t component);
 
 // The host's service table: logging to stderr at or above a level.
 const hlr_host* default_host();

@@ -11,6 +11,7 @@ namespace hilorl::fetch {
 
 // Every config key with its default (the sdk validates user keys against it).
 extern const char* const kFetchDefaultsJson;
+extern const char* const kFetchDocsJson;  // what each config key means
 
 TaskConfig parse_config(const sdk::Config& cfg);
 
