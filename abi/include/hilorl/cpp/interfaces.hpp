@@ -49,7 +49,8 @@ struct Box {
     for (uint32_t i = 0; i < b.dim; ++i) {
       low.push_back(b.low[i]);
       high.push_back(b.high[i]);
-      names.emplace_back(b.names && b.names[i] ? b.names[i] : "x" + std::to_string(i));
+      // append, not "x" + string: GCC 12 warns falsely (-Wrestrict) on the latter at -O3
+      names.emplace_back(b.names && b.names[i] ? std::string(b.names[i]) : std::string("x").append(std::to_string(i)));
     }
   }
   uint32_t dim() const { return static_cast<uint32_t>(low.size()); }
