@@ -62,6 +62,7 @@ void add_report(CLI::App& app, Context& ctx);
 
 void add_plugins(CLI::App& app, Context& ctx);
 void add_describe(CLI::App& app, Context& ctx);
+void add_new_plugin(CLI::App& app, Context& ctx);
 void add_train(CLI::App& app, Context& ctx);
 void add_rollout(CLI::App& app, Context& ctx);
 void add_run(CLI::App& app, Context& ctx);

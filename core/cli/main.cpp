@@ -83,6 +83,7 @@ int main(int argc, char** argv) {
                "finite actions and logits); for benchmarks");
   add_plugins(app, ctx);
   add_describe(app, ctx);
+  add_new_plugin(app, ctx);
   add_rollout(app, ctx);
   add_train(app, ctx);
   add_automaton(app, ctx);

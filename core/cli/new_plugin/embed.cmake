@@ -1,0 +1,18 @@
+# cmake -DDIR=<templates> -DOUT=<header> -P embed.cmake: every DIR/*.in as a C++ raw string, so
+# the templates stay plain files in the source and the binary needs nothing at run time.
+file(GLOB templates RELATIVE "${DIR}" "${DIR}/*.in")
+list(SORT templates)
+set(text "// Generated from ${DIR}/*.in by embed.cmake; edit the templates, not this file.\n#pragma once\n\n")
+string(APPEND text "namespace hilorl::cli {\nstruct TemplateFile {\n  const char* name;\n  const char* text;\n};\n")
+string(APPEND text "inline constexpr TemplateFile kNewPluginTemplates[] = {\n")
+foreach(t IN LISTS templates)
+  file(READ "${DIR}/${t}" body)
+  string(FIND "${body}" ")HLRTPL\"" clash)
+  if(NOT clash EQUAL -1)
+    message(FATAL_ERROR "${DIR}/${t} contains the raw-string delimiter )HLRTPL\"")
+  endif()
+  string(APPEND text "    {\"${t}\", R\"HLRTPL(${body})HLRTPL\"},\n")
+endforeach()
+string(APPEND text "};\n}  // namespace hilorl::cli\n")
+file(WRITE "${OUT}.tmp" "${text}")
+file(COPY_FILE "${OUT}.tmp" "${OUT}" ONLY_IF_DIFFERENT)
