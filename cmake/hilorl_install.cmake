@@ -14,3 +14,6 @@ install(FILES "${CMAKE_BINARY_DIR}/hilorlConfig.cmake" "${CMAKE_BINARY_DIR}/hilo
   DESTINATION "${HILORL_CMAKE_DIR}")
 configure_file("${CMAKE_SOURCE_DIR}/cmake/hilorl.pc.in" "${CMAKE_BINARY_DIR}/hilorl.pc" @ONLY)
 install(FILES "${CMAKE_BINARY_DIR}/hilorl.pc" DESTINATION "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
+# The author's references: the config keys, the kit's checks, the ABI guide.
+install(FILES "${CMAKE_SOURCE_DIR}/docs/config.md" "${CMAKE_SOURCE_DIR}/docs/conformance.md" "${CMAKE_SOURCE_DIR}/docs/abi.md"
+  DESTINATION "${CMAKE_INSTALL_DOCDIR}")
