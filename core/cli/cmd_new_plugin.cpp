@@ -77,7 +77,10 @@ void add_new_plugin(CLI::App& app, Context&) {
                   "another --out");
     const bool c = o->lang == "c";
     const std::string source = o->kind + (c ? ".c" : ".cpp"), target = o->name + "_" + o->kind;
+    // In this order: the shared C create() first, so that its own @KEY@s are filled after it.
     const std::vector<std::pair<std::string, std::string>> values = {
+        {"C_CREATE", c ? template_text("c_create.in") : ""},
+        {"STATE", o->kind},  // the C skeleton's instance struct
         {"ID", o->kind + "." + o->name},
         {"NAME", o->name},
         {"KIND", o->kind},
