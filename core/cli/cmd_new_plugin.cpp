@@ -51,7 +51,7 @@ std::string fill(std::string text, const std::vector<std::pair<std::string, std:
 
 }  // namespace
 
-void add_new_plugin(CLI::App& app, Context&) {
+void add_new_plugin(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand("new-plugin",
                                  "Write a plugin skeleton that builds, loads and passes the conformance kit unchanged: "
                                  "CMakeLists.txt (find_package(hilorl), hilorl_add_plugin, the kit as a ctest), the "
@@ -60,7 +60,8 @@ void add_new_plugin(CLI::App& app, Context&) {
     std::string name, kind, lang = "c", out;
   };
   auto o = std::make_shared<Options>();
-  cmd->add_option("NAME", o->name, "The plugin's name: letters, digits, '_' and '-'")->required();
+  cmd->add_option("NAME", o->name, "The plugin's name: letters, digits, '_' and '-', starting with a letter or digit")
+      ->required();
   cmd->add_option("--kind", o->kind, "The component's kind")
       ->required()
       ->check(CLI::IsMember({"predicates", "env", "policy", "planner"}));
@@ -68,8 +69,12 @@ void add_new_plugin(CLI::App& app, Context&) {
       ->capture_default_str()
       ->check(CLI::IsMember({"c", "cpp"}));
   cmd->add_option("--out", o->out, "The folder to write (default: ./NAME); it must not exist or be empty");
-  cmd->callback([o] {
+  cmd->callback([o, &ctx] {
     check_name(o->name);
+    const std::string id = o->kind + "." + o->name;
+    // A host refuses a second component with an id it already has: a taken id would never load.
+    if (const ComponentRecord* taken = ctx.registry().find(id))
+      throw Error("new-plugin: the id " + id + " is taken (by " + taken->library->path() + "); choose another NAME");
     const fs::path out = o->out.empty() ? fs::path(o->name) : fs::path(o->out);
     std::error_code ec;
     if (fs::exists(out, ec) && !(fs::is_directory(out, ec) && fs::is_empty(out, ec)))
@@ -81,7 +86,7 @@ void add_new_plugin(CLI::App& app, Context&) {
     const std::vector<std::pair<std::string, std::string>> values = {
         {"C_CREATE", c ? template_text("c_create.in") : ""},
         {"STATE", o->kind},  // the C skeleton's instance struct
-        {"ID", o->kind + "." + o->name},
+        {"ID", id},
         {"NAME", o->name},
         {"KIND", o->kind},
         {"TARGET", target},
@@ -98,8 +103,7 @@ void add_new_plugin(CLI::App& app, Context&) {
       f << fill(template_text(from), values);
       if (!f) throw Error("new-plugin: cannot write " + (out / file).string());
     }
-    std::printf("wrote %s: CMakeLists.txt, README.md, %s (component %s.%s)\n", out.string().c_str(), source.c_str(),
-                o->kind.c_str(), o->name.c_str());
+    std::printf("wrote %s: CMakeLists.txt, README.md, %s (component %s)\n", out.string().c_str(), source.c_str(), id.c_str());
     std::printf("next:\n  cmake -S %s -B %s/build -DCMAKE_PREFIX_PATH=<hilorl prefix> && cmake --build %s/build\n"
                 "  ctest --test-dir %s/build --output-on-failure\n",
                 out.string().c_str(), out.string().c_str(), out.string().c_str(), out.string().c_str());

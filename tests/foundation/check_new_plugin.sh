@@ -20,6 +20,8 @@ done
 # Bad input: a clear error, nothing written.
 if "$hilorl" new-plugin "car ahead" --kind predicates 2> err.txt; then fail "a name with a space was accepted"; fi
 grep -q "has a space at position 4" err.txt || { cat err.txt; fail "the error does not name the space"; }
+if "$hilorl" new-plugin interval --kind predicates 2> err.txt; then fail "a shipped id was accepted"; fi
+grep -q "the id predicates.interval is taken" err.txt || { cat err.txt; fail "the error does not name the taken id"; }
 mkdir -p taken && touch taken/keep
 if "$hilorl" new-plugin ok --kind env --out taken 2> err.txt; then fail "a non-empty folder was overwritten"; fi
 grep -q "taken exists and is not an empty folder" err.txt || { cat err.txt; fail "the error does not name the folder"; }
