@@ -41,7 +41,8 @@ class Nearer final : public Predicates {
 
 const hilorl::sdk::Component kComponents[] = {hilorl::sdk::predicates_component<Nearer>(
     "predicates.nearer", "True when one distance feature is smaller than another (an expert predicate).",
-    R"({"first": "d_a", "second": "d_b", "margin": 0.0})")};
+    R"({"first": "d_a", "second": "d_b", "margin": 0.0})",
+    R"({"first": "the feature that must be smaller", "second": "the feature it is compared with", "margin": "how much smaller first must be"})")};
 
 }  // namespace
 

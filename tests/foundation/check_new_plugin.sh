@@ -54,7 +54,7 @@ done
 # The author's next steps: describe the predicate, then train with it appended to the defaults.
 pred="$work/c/build/predicates/sk_c_predicates.so"
 "$hilorl" --plugin "$pred" describe predicates.sk_c > describe.txt
-grep -q "threshold" describe.txt || { cat describe.txt; fail "describe does not show the threshold key"; }
+grep -q "threshold = 0.0 (number): the value the first feature must exceed" describe.txt || { cat describe.txt; fail "describe does not show the threshold key and its meaning"; }
 echo '{"predicates+": [{"id": "predicates.sk_c"}]}' > with_predicate.json
 "$hilorl" --plugin "$pred" train --env env.waypoints --config with_predicate.json \
   --set pretrain.steps=500 --set planner_training.epochs=2 --set joint.epochs=1 --set eval.episodes=5 \
