@@ -173,6 +173,15 @@ void Environment::read_extensions() {
       caps_.predicate_hints.push_back({h.component, h.config_json});
     }
   }
+  if (const auto* e = static_cast<const hlr_env_space_docs*>(get(HLR_EXT_ENV_SPACE_DOCS))) {
+    check_size(e, id_, HLR_EXT_ENV_SPACE_DOCS);
+    require_complete(id_, HLR_EXT_ENV_SPACE_DOCS, {{"observation", e->observation != nullptr}, {"action", e->action != nullptr}});
+    const auto read = [](const char* const* docs, uint32_t n, std::vector<std::string>& out) {
+      for (uint32_t i = 0; i < n; ++i) out.emplace_back(docs[i] ? docs[i] : "");
+    };
+    read(e->observation, spec_.observation.dim, caps_.observation_docs);
+    read(e->action, spec_.action.dim, caps_.action_docs);
+  }
 }
 
 void Environment::read_abi_1_1() {

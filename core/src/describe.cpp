@@ -28,10 +28,12 @@ json bound(double v) {
   return v;
 }
 
-json box_json(const hlr_box& b) {
+json box_json(const hlr_box& b, const std::vector<std::string>& docs) {
   json out = json::array();
-  for (uint32_t i = 0; i < b.dim; ++i)
+  for (uint32_t i = 0; i < b.dim; ++i) {
     out.push_back({{"index", i}, {"name", b.names[i]}, {"low", bound(b.low[i])}, {"high", bound(b.high[i])}});
+    if (i < docs.size() && !docs[i].empty()) out.back()["meaning"] = docs[i];
+  }
   return out;
 }
 
@@ -45,8 +47,8 @@ json env_json(Environment& env) {
   for (uint32_t m = 0; m < s.metric_count; ++m) metrics.push_back({{"name", s.metric_names[m]}, {"success", m == s.success_metric}});
   json hints = json::array();
   for (const PredicateHint& h : env.predicate_hints()) hints.push_back({{"id", h.component}, {"config", json::parse(h.config_json)}});
-  return {{"observation", box_json(s.observation)},
-          {"action", box_json(s.action)},
+  return {{"observation", box_json(s.observation, caps.observation_docs)},
+          {"action", box_json(s.action, caps.action_docs)},
           {"max_episode_steps", s.max_episode_steps},
           {"metrics", metrics},
           {"skills", skills},
@@ -114,8 +116,12 @@ std::string describe_text(const json& d) {
     s << "\n";
   }
   auto space = [&](const char* title, const json& b) {
-    s << title << " (" << b.size() << " features: index, name, low, high):\n";
-    for (const auto& f : b) s << "  " << f["index"] << "  " << str(f["name"]) << "  [" << str(f["low"]) << ", " << str(f["high"]) << "]\n";
+    s << title << " (" << b.size() << " features: index, name, [low, high], meaning):\n";
+    for (const auto& f : b) {
+      s << "  " << f["index"] << "  " << str(f["name"]) << "  [" << str(f["low"]) << ", " << str(f["high"]) << "]";
+      if (f.contains("meaning")) s << "  " << str(f["meaning"]);
+      s << "\n";
+    }
   };
   if (d.contains("observation")) {
     space("observation", d["observation"]);

@@ -60,7 +60,9 @@ class Pendulum : public sdk::Env {
   sdk::EnvSpec spec() const override {
     sdk::EnvSpec s;
     s.observation = sdk::Box({-1, -1, -kMaxSpeed}, {1, 1, kMaxSpeed}, {"cos_theta", "sin_theta", "theta_dot"});
+    s.observation.docs = {"cos of the angle from upright", "sin of the angle from upright", "angular velocity, rad/s"};
     s.action = sdk::Box({-kMaxTorque}, {kMaxTorque}, {"torque"});
+    s.action.docs = {"torque at the pivot"};
     s.max_episode_steps = steps_;
     s.can_save = true;
     s.metric_names = {"abs_angle"};
@@ -119,7 +121,9 @@ class Reach : public sdk::Env {
   sdk::EnvSpec spec() const override {
     sdk::EnvSpec s;
     s.observation = sdk::Box({-1, -1, -1, -1}, {1, 1, 1, 1}, {"x", "y", "goal_x", "goal_y"});
+    s.observation.docs = {"the point's x", "the point's y", "the goal's x", "the goal's y"};
     s.action = sdk::Box({-1, -1}, {1, 1}, {"vx", "vy"});
+    s.action.docs = {"the point moves by step_size x this in x per step", "the same in y"};
     s.max_episode_steps = steps_;
     s.can_save = true;
     s.metric_names = {"success", "distance"};

@@ -51,24 +51,27 @@ class Waypoints final : public Env {
   EnvSpec spec() const override {
     EnvSpec s;
     std::vector<double> lo, hi;
-    std::vector<std::string> names;
-    auto add = [&](const std::string& n, double l, double h) {
+    std::vector<std::string> names, docs;
+    auto add = [&](const std::string& n, double l, double h, const std::string& doc) {
       names.push_back(n);
       lo.push_back(l);
       hi.push_back(h);
+      docs.push_back(doc);
     };
-    add("x", -1, 1);
-    add("y", -1, 1);
+    add("x", -1, 1, "the point's x");
+    add("y", -1, 1, "the point's y");
     for (int w = 0; w < n_wp_; ++w) {
       std::string c = wp_name(w);
-      add("dx_" + c, -2, 2);
-      add("dy_" + c, -2, 2);
-      add("d_" + c, 0, 3);
+      add("dx_" + c, -2, 2, "waypoint " + c + "'s x minus the point's");
+      add("dy_" + c, -2, 2, "waypoint " + c + "'s y minus the point's");
+      add("d_" + c, 0, 3, "the distance to waypoint " + c + " (reached below radius)");
     }
-    add("visited_a", 0, 1);
-    if (key_) add("has_key", 0, 1);
+    add("visited_a", 0, 1, "1 once A has been reached this episode");
+    if (key_) add("has_key", 0, 1, "1 once the key K has been reached this episode");
     s.observation = Box(lo, hi, names);
+    s.observation.docs = docs;
     s.action = Box({-1, -1}, {1, 1}, {"vx", "vy"});
+    s.action.docs = {"the point moves by speed x this in x per step", "the same in y"};
     s.max_episode_steps = max_steps_;
     s.can_save = s.can_render = true;
     s.initiation = initiation_;

@@ -57,10 +57,13 @@ TEST(Describe, EveryShippedComponentWithEveryConfigKeyAndObservationFeature) {
     if (rec.component->kind != HLR_KIND_ENV) continue;
     ASSERT_TRUE(d.contains("observation")) << id;
     EXPECT_FALSE(d["observation"].empty()) << id;
-    for (const auto& f : d["observation"]) {
-      EXPECT_FALSE(f["name"].get<std::string>().empty()) << id;
-      EXPECT_NE(text.find(f["name"].get<std::string>()), std::string::npos) << id;
-    }
+    for (const char* space : {"observation", "action"})
+      for (const auto& f : d[space]) {
+        EXPECT_FALSE(f["name"].get<std::string>().empty()) << id;
+        EXPECT_NE(text.find(f["name"].get<std::string>()), std::string::npos) << id;
+        // Every shipped environment says what each feature means.
+        EXPECT_FALSE(f.value("meaning", "").empty()) << id << ": " << space << " " << f["name"];
+      }
     EXPECT_FALSE(d["action"].empty()) << id;
   }
 }
@@ -71,6 +74,7 @@ TEST(Describe, KnownValuesOfHighwayAndTheWaypointsPredicates) {
   EXPECT_EQ(h["observation"][6]["name"], "ahead_x");
   EXPECT_EQ(h["observation"][6]["low"], -40.0);
   EXPECT_EQ(h["observation"][7]["high"], "inf");  // infinite bounds as strings (JSON has no infinity)
+  EXPECT_NE(h["observation"][6]["meaning"].get<std::string>().find("+perception_distance / 5 (+40 by default)"), std::string::npos);
   EXPECT_EQ(h["action"][1]["name"], "steering");
   ASSERT_EQ(h["skills"].size(), 4u);
   EXPECT_EQ(h["skills"][2]["name"], "merge_left");

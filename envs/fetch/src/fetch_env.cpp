@@ -117,6 +117,8 @@ sdk::EnvSpec FetchEnv::spec() const {
   s.observation = sdk::Box(lo, hi, std::vector<std::string>(kObservationNames, kObservationNames + obs::kDim));
   s.action = sdk::Box(std::vector<double>(4, -1.0), std::vector<double>(4, 1.0),
                       std::vector<std::string>(kActionNames, kActionNames + 4));
+  s.observation.docs.assign(kObservationDocs, kObservationDocs + obs::kDim);
+  s.action.docs.assign(kActionDocs, kActionDocs + 4);
   s.max_episode_steps = task_.config().max_episode_steps;
   s.can_save = s.can_render = true;
   s.initiation = task_.config().initiation_sets;

@@ -22,6 +22,40 @@ const char* const kObservationNames[obs::kDim] = {
     "grip_velp_y", "grip_velp_z", "finger_left_vel", "finger_right_vel", "goal_x", "goal_y",
     "goal_z", "goal_distance", "lift_height", "was_lifted"};
 const char* const kActionNames[4] = {"dx", "dy", "dz", "grip"};
+const char* const kObservationDocs[obs::kDim] = {
+    "grip point x, m (the point between the pads, 1.25 cm above the fingertips)",
+    "grip point y, m",
+    "grip point z, m",
+    "cube centre x, m",
+    "cube centre y, m",
+    "cube centre z, m",
+    "cube x - grip x, m",
+    "cube y - grip y, m",
+    "cube z - grip z, m",
+    "left finger's displacement from the centre plane, m (0 closed .. 0.05 open; holding the 5 cm cube: 0.025)",
+    "right finger's displacement from the centre plane, m",
+    "cube orientation, Euler x (the gym's rotations.mat2euler), rad",
+    "cube orientation, Euler y, rad",
+    "cube orientation, Euler z, rad",
+    "(cube velocity - grip velocity) x, x 0.04",
+    "(cube velocity - grip velocity) y, x 0.04",
+    "(cube velocity - grip velocity) z, x 0.04",
+    "cube angular velocity x, x 0.04",
+    "cube angular velocity y, x 0.04",
+    "cube angular velocity z, x 0.04",
+    "grip velocity x, x 0.04",
+    "grip velocity y, x 0.04",
+    "grip velocity z, x 0.04",
+    "left finger's opening rate, x 0.04",
+    "right finger's opening rate, x 0.04",
+    "goal x, m (the gym's desired_goal)",
+    "goal y, m",
+    "goal z, m",
+    "|cube - goal|, m (success below distance_threshold)",
+    "the task's lift height, m (constant per config)",
+    "1 once the cube has been above lift_height this episode"};
+const char* const kActionDocs[4] = {"the grip point's target moves by 0.05 x this in x, m per step", "the same in y", "the same in z",
+                                    "each finger's opening command: 0.05 x (a + 1) / 2 m, -1 closed .. 1 fully open"};
 const char* const kSkillNames[kSkillCount] = {"approach", "grab", "lift", "reach"};
 const char* const kSkillDescriptions[kSkillCount] = {
     "Bring the open gripper around the cube (grip point at the cube centre, fingers open).",

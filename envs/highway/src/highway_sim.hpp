@@ -128,6 +128,7 @@ class Sim {
   // brakes harder than the traffic's lane changes allow).
   bool skill_available(uint32_t skill) const;
   std::vector<std::string> feature_names() const;
+  std::vector<std::string> feature_docs() const;  // one line per feature, for people
   void feature_bounds(std::vector<double>& low, std::vector<double>& high) const;
   std::string default_predicates_json() const;
 

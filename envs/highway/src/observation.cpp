@@ -29,6 +29,37 @@ std::vector<std::string> Sim::feature_names() const {
   return names;
 }
 
+std::vector<std::string> Sim::feature_docs() const {
+  std::vector<std::string> docs;
+  const bool rel = cfg_.observation == ObsKind::Relational;
+  const char* who[5] = {"the ego", "the nearest car ahead in the ego's lane(s)", "the nearest car behind in the ego's lane(s)",
+                        "the nearest car in the lane to the left", "the nearest car in the lane to the right"};
+  for (int r = 0; r < 5; ++r) {
+    const std::string w = rel ? who[r] : "car " + std::to_string(r) + " of highway-env's distance-sorted Kinematics rows";
+    if (r == 0 || !rel) {
+      const std::string v = r == 0 ? "the ego" : w;
+      docs.push_back(r == 0 ? "always 1" : "1 = " + w + " is within perception_distance, 0 = no car (the row is 0)");
+      docs.push_back(rel ? "always 0: x is measured from the ego" : "x of " + v + ", normalised to [-1, 1]");
+      docs.push_back(rel ? "the ego's lateral position, m (lane i's centre at i x lane_width)" : "y of " + v + ", normalised to [-1, 1]");
+      docs.push_back(rel ? "the ego's longitudinal speed, m/s" : "vx of " + v + ", normalised to [-1, 1]");
+      docs.push_back(rel ? "the ego's lateral speed, m/s" : "vy of " + v + ", normalised to [-1, 1]");
+      continue;
+    }
+    const std::string edge = std::string(r == 2 ? "-" : "+") + "perception_distance / 5 (" + (r == 2 ? "-" : "+") + "40 by default)";
+    docs.push_back("1 = " + w + " is within perception_distance, 0 = none (the row then holds a phantom at the edge)");
+    docs.push_back("its longitudinal offset from the ego in 5 m units (the ego at 0); none: " + edge + ", the edge of perception");
+    docs.push_back("its lateral position, m; none: the ego's" + std::string(r >= 3 ? " plus or minus a lane" : ""));
+    docs.push_back("its longitudinal speed, m/s; none: the ego's");
+    docs.push_back("its lateral speed, m/s; none: the ego's");
+  }
+  for (const char* t : {"the ego's lateral position in lane widths (rounded: its lane index, 0 = leftmost)",
+                        "the lane the episode started in", "the ego's heading, rad (0 = along the road)",
+                        "the ego's offset from its lane's centre, m", "1 = there is a lane to the left",
+                        "1 = there is a lane to the right"})
+    docs.emplace_back(t);
+  return docs;
+}
+
 void Sim::feature_bounds(std::vector<double>& low, std::vector<double>& high) const {
   const double inf = std::numeric_limits<double>::infinity();
   low.assign(kObsDim, -inf);

@@ -204,7 +204,10 @@ class HighwayEnv : public sdk::Env {
     std::vector<double> lo, hi;
     sim_.feature_bounds(lo, hi);
     s.observation = sdk::Box(lo, hi, sim_.feature_names());
+    s.observation.docs = sim_.feature_docs();
     s.action = sdk::Box({-1, -1}, {1, 1}, {"acceleration", "steering"});
+    s.action.docs = {"acceleration: -1 .. 1 maps to acceleration_range",
+                     "steering: -1 .. 1 maps to steering_range (angle mode) or to +-lateral_speed_max (lateral_speed mode)"};
     s.max_episode_steps = sim_.config().max_episode_steps();
     s.can_save = s.can_render = s.initiation = true;
     for (uint32_t m = 0; m < highway::kMetricCount; ++m) s.metric_names.emplace_back(highway::metric_name(m));

@@ -119,6 +119,8 @@ struct EnvAdapter : detail::Instance<T> {
   std::vector<const char*> obs_names, act_names, metric_ptrs;
   std::vector<hlr_skill_info> skill_infos;
   std::vector<hlr_predicate_hint> hints;
+  std::vector<const char*> obs_docs, act_docs;
+  hlr_env_space_docs space_docs{};  // offered when either space is documented
   hlr_env_spec c_spec{};
   std::vector<double> clipped;
   std::unique_ptr<bool[]> available;  // skill_available's scratch (std::vector<bool> has no bool*)
@@ -138,6 +140,17 @@ struct EnvAdapter : detail::Instance<T> {
       skill_infos.push_back(hlr_skill_info{sizeof(hlr_skill_info), s.name.c_str(), s.description.c_str()});
     for (const auto& h : spec.predicate_hints)
       hints.push_back(hlr_predicate_hint{sizeof(hlr_predicate_hint), h.component.c_str(), h.config_json.c_str()});
+    const auto docs_of = [](const Box& b, std::vector<const char*>& out) {
+      require(b.docs.empty() || b.docs.size() == b.names.size(), HLR_ERR_INTERNAL,
+              "a space's docs must be empty or one per element (" + std::to_string(b.names.size()) + ")");
+      for (const auto& d : b.docs) out.push_back(d.c_str());
+    };
+    docs_of(spec.observation, obs_docs);
+    docs_of(spec.action, act_docs);
+    if (!obs_docs.empty() || !act_docs.empty()) {
+      obs_docs.resize(spec.observation.dim(), nullptr), act_docs.resize(spec.action.dim(), nullptr);
+      space_docs = {sizeof(hlr_env_space_docs), obs_docs.data(), act_docs.data()};
+    }
     for (size_t i = 0; i < spec.metric_names.size(); ++i)
       if (spec.metric_names[i] == spec.success_metric) success_index = static_cast<uint32_t>(i);
     c_spec.success_metric = success_index;
@@ -303,7 +316,8 @@ struct EnvAdapter : detail::Instance<T> {
         {HLR_EXT_ENV_INITIATION, skills && sp.initiation ? &initiation_ext : nullptr},
         {HLR_EXT_ENV_STATE, sp.can_save ? &state_ext : nullptr},
         {HLR_EXT_ENV_RENDER_SVG, sp.can_render ? &render_ext : nullptr},
-        {HLR_EXT_ENV_PREDICATE_HINTS, sp.predicate_hints.empty() ? nullptr : &hints_ext}};
+        {HLR_EXT_ENV_PREDICATE_HINTS, sp.predicate_hints.empty() ? nullptr : &hints_ext},
+        {HLR_EXT_ENV_SPACE_DOCS, a->space_docs.struct_size ? &a->space_docs : nullptr}};
     for (const auto& [name, ext] : offered)
       if (std::strcmp(id, name) == 0) return ext;
     return nullptr;

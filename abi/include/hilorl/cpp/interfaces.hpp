@@ -39,6 +39,8 @@ class Host {
 struct Box {
   std::vector<double> low, high;
   std::vector<std::string> names;
+  // What each element means, one line each (hilorl.env.space-docs/1); empty = undocumented.
+  std::vector<std::string> docs;
   Box() = default;
   Box(std::vector<double> lo, std::vector<double> hi, std::vector<std::string> nm)
       : low(std::move(lo)), high(std::move(hi)), names(std::move(nm)) {

@@ -82,6 +82,17 @@ typedef struct hlr_env_predicate_hints {
   hlr_status (*get)(void* self, uint32_t i, hlr_predicate_hint* out);
 } hlr_env_predicate_hints;
 
+/* What each observation feature and action element means, for people (`hilorl describe`): one
+ * line each, e.g. "the car ahead's offset from the ego in 5 m units; none: +40". */
+#define HLR_EXT_ENV_SPACE_DOCS "hilorl.env.space-docs/1"
+typedef struct hlr_env_space_docs {
+  uint32_t struct_size;
+  /* observation.dim and action.dim entries, each a string or NULL (undocumented); the arrays and
+   * strings belong to the instance and stay valid for its lifetime. */
+  const char* const* observation;
+  const char* const* action;
+} hlr_env_space_docs;
+
 #ifdef __cplusplus
 }
 #endif

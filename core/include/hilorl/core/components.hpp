@@ -93,6 +93,8 @@ struct EnvCapabilities {
   hlr_status (*restore_state)(void*, const uint8_t*, uint64_t) = nullptr;
   hlr_status (*render_svg)(void*, char*, uint64_t, uint64_t*) = nullptr;
   std::vector<PredicateHint> predicate_hints;
+  // What each observation feature / action element means ("" = undocumented; empty: none at all).
+  std::vector<std::string> observation_docs, action_docs;
 };
 
 class Environment : public Handle<hlr_env_api> {

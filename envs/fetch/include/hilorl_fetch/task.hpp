@@ -54,6 +54,8 @@ inline constexpr uint32_t kGrip = 0, kObject = 3, kRel = 6, kFingerLeft = 9, kFi
 }
 extern const char* const kObservationNames[obs::kDim];
 extern const char* const kActionNames[4];
+extern const char* const kObservationDocs[obs::kDim];  // one line per feature, for people
+extern const char* const kActionDocs[4];
 
 enum Skill : uint32_t { kApproach = 0, kGrab = 1, kLift = 2, kReach = 3, kSkillCount = 4 };
 extern const char* const kSkillNames[kSkillCount];
