@@ -8,8 +8,8 @@ namespace hilorl::cli {
 void add_describe(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand("describe",
                                  "Everything about one component, from the component itself: kind, plugin file and versions, "
-                                 "config keys with defaults and types; an environment's observation and action (index, name, "
-                                 "bounds), metrics, skills, capabilities and default predicates; with --env, a predicate "
+                                 "config keys with defaults, types and meanings; an environment's observation and action (index, name, "
+                                 "bounds, meaning), metrics, skills, capabilities and default predicates; with --env, a predicate "
                                  "generator's predicates over that environment's observation");
   auto id = std::make_shared<std::string>();
   auto o = std::make_shared<DescribeOptions>();
