@@ -105,7 +105,9 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
         uint32_t next_choice = choose(next_preds.data(), nullptr);
         double R = r.reward + (next_choice != v.option && w_next > w_prev ? p.alpha : 0.0);
         if (p.skill_reward) R += shaped;  // keep the option's own sub-task objective under the fine-tuning signal
-        option.observe(obs.data(), act.data(), R, next.data(), r.terminated != 0);
+        // Where the option ends at its skill's done, its episode ends there, as in pre-training:
+        // bootstrapping past it would value acting on in states the planner takes over from.
+        option.observe(obs.data(), act.data(), R, next.data(), r.terminated || (p.ends_at_done && skill_done));
         w_prev = w_next;
       }
       if (done) ep.terminated = r.terminated;
