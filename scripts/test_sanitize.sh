@@ -23,7 +23,7 @@ cmake --build build-sanitize -j"$jobs" --target hilorl hilorl_shared c_host test
 # The tests of what was built, by suite (ctest also lists the tests of the programs not built).
 # Left out: the Python hosts (an unsanitized python3 cannot load a sanitized libhilorl.so), the
 # two CLI sweeps that train, and the tests above that train.
-suites='Loader|PluginEntry|SearchPath|Config|ConfigParse|Blob|Fixture|OutputChecks|Statuses|CApi'
+suites='Loader|PluginEntry|SearchPath|Config|ConfigParse|Blob|Fixture|OutputChecks|Statuses|CApi|CApiEnv'
 suites="$suites|Nn[A-Za-z]+|Ddpg|DdpgEngine|DlmModel|DlmPlanner|PredicatesInterval|Hopcroft|DecisionList|AutomatonDot"
 suites="$suites|Idm|Steering|Bicycle|Mobil|Initiation|Lanes|Spawning|Rectangles|Culling|Episode|Overtake|Skills|Performance|Plugin"
 ctest --test-dir build-sanitize --output-on-failure -j"$jobs" \

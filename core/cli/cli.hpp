@@ -55,9 +55,6 @@ void print_replay(const ReplayResult& r);
 void print_automaton(const AutomatonSummary& a);
 void add_automaton(CLI::App& app, Context& ctx);
 
-// Write run_dir/report.html with `frames` rendered frames of one evaluation episode of `t` (null:
-// no frames); returns its path.
-std::string write_run_report(Trainer* t, const std::string& run_dir, uint32_t frames);
 void add_report(CLI::App& app, Context& ctx);
 
 void add_plugins(CLI::App& app, Context& ctx);

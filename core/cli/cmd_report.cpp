@@ -4,32 +4,8 @@
 
 #include "cli.hpp"
 #include "hilorl/core/report.hpp"
-#include "hilorl/core/rng.hpp"
-#include "hilorl/core/seed_streams.hpp"
-#include "hilorl/core/volley.hpp"
 
 namespace hilorl::cli {
-
-std::string write_run_report(Trainer* t, const std::string& run_dir, uint32_t frames) {
-  ReportInputs in;
-  if (frames == 0) {
-    in.frames_note = "Frames not requested (--frames 0).";
-  } else if (!t) {
-    in.frames_note = "No frames: the trained run could not be loaded.";
-  } else {
-    try {
-      const VolleyParams vp = VolleyParams::from(t->config());
-      // The first evaluation episode (Trainer::evaluate seeds its episodes the same way).
-      in.frames = render_episode_frames(t->hierarchy(), vp, Rng::derive(t->config()["seed"], stream::kEvaluation), frames);
-      if (in.frames.empty())
-        in.frames_note = "No frames: " + t->config()["env"]["id"].get<std::string>() + " cannot render (no hilorl.env.render-svg/1).";
-    } catch (const std::exception& e) {
-      in.frames_note = std::string("No frames: ") + e.what();
-      std::fprintf(stderr, "hilorl report: warning: %s\n", in.frames_note.c_str());
-    }
-  }
-  return write_report(run_dir, in);
-}
 
 void add_report(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand("report", "Write RUN/report.html: learning curves, evaluation, automaton, rendered "

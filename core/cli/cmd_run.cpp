@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "hilorl/core/report.hpp"
 
 namespace hilorl::cli {
 

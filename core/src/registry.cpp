@@ -204,6 +204,21 @@ std::shared_ptr<PluginLibrary> PluginLibrary::open(const std::string& path, cons
   return lib;
 }
 
+std::shared_ptr<PluginLibrary> PluginLibrary::in_process(const hlr_plugin& entry, const std::string& name,
+                                                         const hlr_host* host, std::shared_ptr<void> owner) {
+  const std::string path = "in-process:" + name;
+  check_plugin_entry(entry, path);
+  std::shared_ptr<PluginLibrary> lib(new PluginLibrary());
+  lib->path_ = path;
+  lib->owner_ = std::move(owner);
+  if (entry.init) {
+    hlr_status st = entry.init(host);
+    if (st != HLR_OK) throw Error("plugin " + path + ": init failed with status " + std::to_string(st));
+  }
+  lib->entry_ = &entry;
+  return lib;
+}
+
 PluginLibrary::~PluginLibrary() {
   if (entry_ && entry_->deinit) entry_->deinit();
   if (handle_) dlclose(handle_);
@@ -217,13 +232,22 @@ void Registry::load_file(const std::string& path) {
   std::string p = ec ? path : canon.string();
   for (const auto& lib : libraries_)
     if (lib->path() == p) return;  // the same file seen twice on the search path
-  auto lib = PluginLibrary::open(p, host_);
+  add_library(PluginLibrary::open(p, host_));
+}
+
+void Registry::add_in_process(const hlr_plugin& entry, const std::string& name, std::shared_ptr<void> owner) {
+  for (const auto& lib : libraries_)
+    if (lib->path() == "in-process:" + name) throw Error("an in-process plugin named '" + name + "' is already registered");
+  add_library(PluginLibrary::in_process(entry, name, host_, std::move(owner)));
+}
+
+void Registry::add_library(std::shared_ptr<PluginLibrary> lib) {
   const hlr_plugin& e = lib->entry();
   for (uint32_t i = 0; i < e.component_count; ++i) {
     const hlr_component* c = &e.components[i];
     if (const ComponentRecord* other = find(c->id))
       throw Error("duplicate component id '" + std::string(c->id) + "': provided by both " +
-                  other->library->path() + " and " + p);
+                  other->library->path() + " and " + lib->path());
   }
   for (uint32_t i = 0; i < e.component_count; ++i) components_.push_back({&e.components[i], lib});
   libraries_.push_back(std::move(lib));

@@ -14,7 +14,7 @@ target_compile_definitions(test_output_checks PRIVATE ${_defs})
 add_dependencies(test_output_checks test_faulty test_no_entry hilorl_testenvs)
 gtest_discover_tests(test_output_checks)
 
-add_executable(test_c_api test_c_api.cpp)
+add_executable(test_c_api test_c_api.cpp test_c_api_env.cpp)
 target_link_libraries(test_c_api PRIVATE hilorl::hilorl GTest::gtest_main)
 target_compile_definitions(test_c_api PRIVATE ${_defs})
 add_dependencies(test_c_api test_faulty test_no_entry hilorl_testenvs)

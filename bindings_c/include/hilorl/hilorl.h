@@ -33,6 +33,11 @@ HILORL_API hilorl_runtime* hilorl_runtime_create(void);
 /* Destroy the runtime; every handle made from it must be destroyed first. NULL is ignored. */
 HILORL_API void hilorl_runtime_destroy(hilorl_runtime* rt);
 HILORL_API const char* hilorl_runtime_last_error(const hilorl_runtime* rt);
+/* The status of the runtime's last failed call, HLR_OK after a success: for the functions that
+ * return NULL on failure (hilorl_env_create, hilorl_trainer_create, ...), the status the failure
+ * carries (HLR_ERR_INVALID_ARGUMENT for an unknown id or config key, a plugin's own status from
+ * its create). */
+HILORL_API hlr_status hilorl_runtime_last_status(const hilorl_runtime* rt);
 
 /* Load a plugin file, or every .so in a folder. */
 HILORL_API hlr_status hilorl_runtime_load_plugin(hilorl_runtime* rt, const char* path);
@@ -41,6 +46,14 @@ HILORL_API hlr_status hilorl_runtime_load_plugin(hilorl_runtime* rt, const char*
  * are skipped, each with a warning, and listed by hilorl_runtime_skipped; the rest loads and the
  * call returns HLR_OK. (hilorl_runtime_load_plugin on a bad file is an error.) */
 HILORL_API hlr_status hilorl_runtime_load_search_path(hilorl_runtime* rt);
+/* Register components defined in this process, as if a plugin file with this entry had been
+ * loaded: the same checks of the descriptor, its init, and then its components are found, created
+ * and checked like any plugin's (training uses them through their ids). `name` names the plugin
+ * in listings and errors (the file is reported as "in-process:<name>"; a name registered twice is
+ * an error). `entry`, its components and whatever their functions use must stay valid until the
+ * runtime is destroyed; `deinit` (when set) is called then, or right away when the registration
+ * is refused after `init` (a duplicate id), as for a refused file. */
+HILORL_API hlr_status hilorl_runtime_register_plugin(hilorl_runtime* rt, const hlr_plugin* entry, const char* name);
 HILORL_API uint32_t hilorl_runtime_skipped_count(const hilorl_runtime* rt);
 /* The index-th skipped path and why; both strings valid while the runtime lives. */
 HILORL_API hlr_status hilorl_runtime_skipped(const hilorl_runtime* rt, uint32_t index, const char** path,
@@ -58,10 +71,17 @@ typedef struct hilorl_component_info {
   const char* description;
   const char* file;        /* the plugin file */
   const char* plugin_version;
+  /* Since 0.2 (present when struct_size covers them): */
+  const char* default_config_json; /* every config key with its default, a JSON object */
+  const char* config_docs_json;    /* what each key means, a JSON object ("{}" when undocumented) */
 } hilorl_component_info; /* strings valid while the runtime lives */
 
 HILORL_API uint32_t hilorl_runtime_component_count(const hilorl_runtime* rt);
+/* `out->struct_size` is set by the caller; no more than that is written (an older caller gets the
+ * fields it knows). */
 HILORL_API hlr_status hilorl_runtime_component(const hilorl_runtime* rt, uint32_t index, hilorl_component_info* out);
+/* The same by component id; an unknown id is HLR_ERR_INVALID_ARGUMENT naming the loaded ids. */
+HILORL_API hlr_status hilorl_runtime_find_component(const hilorl_runtime* rt, const char* id, hilorl_component_info* out);
 
 /* Create an environment from a component id and a JSON config (NULL or "" = defaults).
  * NULL on failure: the reason is in hilorl_runtime_last_error(rt). */
@@ -82,6 +102,82 @@ HILORL_API hlr_status hilorl_env_step(hilorl_env* env, const double* action, dou
                                       uint32_t* terminated, uint32_t* truncated);
 /* out: spec->metric_count doubles. */
 HILORL_API hlr_status hilorl_env_metrics(hilorl_env* env, double* out);
+
+/* The environment's resolved config (every key, defaults filled in), JSON; valid while it lives. */
+HILORL_API const char* hilorl_env_config(const hilorl_env* env);
+
+/* Spaces without the ABI structs: `space` is HILORL_SPACE_OBSERVATION or HILORL_SPACE_ACTION. */
+#define HILORL_SPACE_OBSERVATION 0u
+#define HILORL_SPACE_ACTION 1u
+/* The element count of a space (0 for an unknown space or a NULL env). */
+HILORL_API uint32_t hilorl_env_space_dim(const hilorl_env* env, uint32_t space);
+/* Copy the bounds into low and high, `len` doubles each (len must be the space's dim; either
+ * pointer may be NULL). Bounds may be +-infinity. */
+HILORL_API hlr_status hilorl_env_space_bounds(hilorl_env* env, uint32_t space, double* low, double* high, uint32_t len);
+/* Element `index`'s feature name and what it means ("" when undocumented); NULL when space or
+ * index is out of range. Valid while the environment lives. */
+HILORL_API const char* hilorl_env_space_name(const hilorl_env* env, uint32_t space, uint32_t index);
+HILORL_API const char* hilorl_env_space_doc(const hilorl_env* env, uint32_t space, uint32_t index);
+/* Episodes are truncated at this step. */
+HILORL_API uint32_t hilorl_env_max_episode_steps(const hilorl_env* env);
+HILORL_API uint32_t hilorl_env_metric_count(const hilorl_env* env);
+/* Metric `index`'s name (NULL when out of range); the success metric's index or UINT32_MAX. */
+HILORL_API const char* hilorl_env_metric_name(const hilorl_env* env, uint32_t index);
+HILORL_API uint32_t hilorl_env_success_metric(const hilorl_env* env);
+
+/* Reset and step with the buffers' lengths, so a wrong size is an error naming it instead of a
+ * read or write past the end. With HILORL_RESET_UNSEEDED in `flags`, `seed` is ignored and the
+ * episode's seed is the next of the environment's own stream: seeded by the last seeded reset
+ * (so reset(s), reset(), reset() is the same three episodes every time), from the system's
+ * entropy before the first one. hilorl_env_episode_seed says which seed an episode used. */
+#define HILORL_RESET_UNSEEDED 1u
+HILORL_API hlr_status hilorl_env_reset_ex(hilorl_env* env, uint32_t flags, uint64_t seed, double* obs, uint32_t obs_len);
+HILORL_API uint64_t hilorl_env_episode_seed(const hilorl_env* env);
+/* As hilorl_env_step; action_len and obs_len must be the spaces' dims. A NaN or infinite action
+ * is HLR_ERR_NUMERIC naming the element (the state is unchanged); stepping an ended episode is
+ * HLR_ERR_STATE. */
+HILORL_API hlr_status hilorl_env_step_ex(hilorl_env* env, const double* action, uint32_t action_len, double* obs,
+                                         uint32_t obs_len, double* reward, uint32_t* terminated, uint32_t* truncated);
+/* out: `len` doubles, len = hilorl_env_metric_count. */
+HILORL_API hlr_status hilorl_env_metrics_ex(hilorl_env* env, double* out, uint32_t len);
+
+/* Skills (the low-level options' tasks): name and description of skill `index`, valid while the
+ * environment lives; an index out of range is HLR_ERR_INVALID_ARGUMENT. */
+HILORL_API uint32_t hilorl_env_skill_count(const hilorl_env* env);
+HILORL_API hlr_status hilorl_env_skill(hilorl_env* env, uint32_t index, const char** name, const char** description);
+
+/* The current frame as an SVG document (two-call idiom: with `buffer` NULL or `capacity` too
+ * small, the size needed, with the NUL, goes to *size and the call returns
+ * HLR_ERR_BUFFER_TOO_SMALL). An environment that cannot render: HLR_ERR_UNSUPPORTED. */
+HILORL_API hlr_status hilorl_env_render_svg(hilorl_env* env, char* buffer, uint64_t capacity, uint64_t* size);
+/* Save the full state (two-call idiom, bytes) and restore it into this or another instance of
+ * the same environment and config; HLR_ERR_UNSUPPORTED when it cannot save, HLR_ERR_CORRUPT for a
+ * blob it did not write. The episode seed and the unseeded stream are part of the state. */
+HILORL_API hlr_status hilorl_env_save(hilorl_env* env, uint8_t* buffer, uint64_t capacity, uint64_t* size);
+HILORL_API hlr_status hilorl_env_restore(hilorl_env* env, const uint8_t* buffer, uint64_t size);
+
+/* The environment's default predicate generators (the task's predicate hints): component id and
+ * config JSON of hint `index`, valid while the environment lives. */
+HILORL_API uint32_t hilorl_env_predicate_hint_count(const hilorl_env* env);
+HILORL_API hlr_status hilorl_env_predicate_hint(hilorl_env* env, uint32_t index, const char** component,
+                                                const char** config_json);
+
+/* ---- Predicate generators ---------------------------------------------------------------- */
+
+typedef struct hilorl_predicates hilorl_predicates;
+/* A predicate generator bound to env's observation space; config_json NULL or "" = defaults,
+ * "env-default" = the environment's hint for this component. NULL on failure (reason and status
+ * in the runtime). The environment may be destroyed afterwards. */
+HILORL_API hilorl_predicates* hilorl_predicates_create(hilorl_runtime* rt, const char* id, const char* config_json,
+                                                       const hilorl_env* env);
+HILORL_API void hilorl_predicates_destroy(hilorl_predicates* p);
+HILORL_API const char* hilorl_predicates_last_error(const hilorl_predicates* p);
+HILORL_API uint32_t hilorl_predicates_count(const hilorl_predicates* p);
+/* Predicate `index`'s id and text, valid while the generator lives. */
+HILORL_API hlr_status hilorl_predicates_describe(hilorl_predicates* p, uint32_t index, const char** id, const char** text);
+/* obs: batch x observation dim doubles (obs_len of them), out: batch x count (out_len). */
+HILORL_API hlr_status hilorl_predicates_evaluate(hilorl_predicates* p, uint32_t batch, const double* obs, uint64_t obs_len,
+                                                 double* out, uint64_t out_len);
 
 /* ---- Training, evaluation and synthesis ------------------------------------------------- */
 
@@ -117,6 +213,18 @@ HILORL_API hlr_status hilorl_trainer_synthesise(hilorl_trainer* t, uint32_t trac
                                                 const char* out_dir);
 /* The JSON result of the last run / evaluate / synthesise call; valid until the next call. */
 HILORL_API const char* hilorl_trainer_result_json(const hilorl_trainer* t);
+/* The status of the trainer's last call (HLR_OK after a success). */
+HILORL_API hlr_status hilorl_trainer_last_status(const hilorl_trainer* t);
+/* The run's resolved config (JSON) and its directory; valid while the trainer lives. */
+HILORL_API const char* hilorl_trainer_config_json(const hilorl_trainer* t);
+HILORL_API const char* hilorl_trainer_out_dir(const hilorl_trainer* t);
+/* Stop a running hilorl_trainer_run at the next episode, keeping the last checkpoint (the run
+ * then fails with HLR_ERR_STATE and "interrupted"); callable from any thread, e.g. a progress
+ * callback. */
+HILORL_API void hilorl_trainer_interrupt(hilorl_trainer* t);
+/* Write <run>/report.html (learning curves, evaluation, automaton, `frames` rendered frames of one
+ * evaluation episode); the result JSON is {"report": path}. */
+HILORL_API hlr_status hilorl_trainer_report(hilorl_trainer* t, uint32_t frames);
 
 #ifdef __cplusplus
 }

@@ -30,6 +30,12 @@ void check_plugin_entry(const hlr_plugin& entry, const std::string& path);
 class PluginLibrary {
  public:
   static std::shared_ptr<PluginLibrary> open(const std::string& path, const hlr_host* host);
+  // A plugin whose entry is already in this process (a host registering components it defines
+  // itself, e.g. Python classes): the same checks and init as a loaded file, no dlopen. `name`
+  // stands for the path in listings and errors ("in-process:<name>"); `owner` keeps the entry and
+  // whatever its functions use alive until the library is gone.
+  static std::shared_ptr<PluginLibrary> in_process(const hlr_plugin& entry, const std::string& name,
+                                                   const hlr_host* host, std::shared_ptr<void> owner);
   ~PluginLibrary();
   PluginLibrary(const PluginLibrary&) = delete;
   PluginLibrary& operator=(const PluginLibrary&) = delete;
@@ -43,6 +49,7 @@ class PluginLibrary {
   std::string path_;
   void* handle_ = nullptr;
   const hlr_plugin* entry_ = nullptr;
+  std::shared_ptr<void> owner_;
 };
 
 struct ComponentRecord {
@@ -83,6 +90,9 @@ class Registry {
 
   // Load one plugin file. Errors: file not found, not a plugin, ABI major mismatch, duplicate id.
   void load_file(const std::string& path);
+  // Register an in-process plugin (PluginLibrary::in_process): its components are then found,
+  // created and checked exactly like those of a loaded file. Errors: as load_file's.
+  void add_in_process(const hlr_plugin& entry, const std::string& name, std::shared_ptr<void> owner = nullptr);
   // Every *.so in a folder (sorted by name), or a single file.
   void load_path(const std::string& path);
   // HILORL_PLUGIN_PATH, then the default plugin folder of the running binary. A file there that
@@ -107,6 +117,7 @@ class Registry {
   std::vector<ComponentRecord> components_;
   std::vector<SkippedPlugin> skipped_;
   void skip(const std::string& path, const std::string& reason);
+  void add_library(std::shared_ptr<PluginLibrary> lib);
 };
 
 }  // namespace hilorl

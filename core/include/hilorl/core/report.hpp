@@ -11,6 +11,7 @@
 namespace hilorl {
 
 class Hierarchy;      // hierarchy.hpp
+class Trainer;        // trainer.hpp
 struct VolleyParams;  // volley.hpp
 
 struct ReportFrame {
@@ -36,6 +37,10 @@ std::string build_report_html(const std::string& run_dir, const ReportInputs& in
 
 // Write run_dir/report.html (atomically) and return its path.
 std::string write_report(const std::string& run_dir, const ReportInputs& in);
+
+// Write run_dir/report.html with `frames` frames of the first evaluation episode of `t` (NULL:
+// no frames, with a note why) and return its path.
+std::string write_run_report(Trainer* t, const std::string& run_dir, uint32_t frames);
 
 // Helpers exposed for tests.
 std::string html_escape(const std::string& s);
