@@ -53,15 +53,18 @@ std::unique_ptr<Worker> Hierarchy::make_worker(const Registry& reg, const nlohma
     throw Error(w->env->id() + " has " + std::to_string(skill_count) + " skills; the hierarchy's seed streams are laid out for at most " +
                 std::to_string(stream::kMaxSkills) + " (core/include/hilorl/core/seed_streams.hpp)");
   for (const auto& p : cfg["predicates"]) {
+    // An entry without "config" takes the generator's defaults (operator[] on a missing key of a
+    // const object is undefined).
+    const nlohmann::json pc = p.contains("config") ? p["config"] : nlohmann::json::object();
     std::string pcfg;
-    if (p["config"].is_string() && p["config"] == "env-default") {
+    if (pc.is_string() && pc == "env-default") {
       const std::string* hint = w->env->predicate_hint(p["id"].get<std::string>());
       if (!hint)
         throw Error("predicates: " + w->env->id() + " has no default configuration for " + p["id"].get<std::string>() +
                     "; give 'config' explicitly");
       pcfg = *hint;
     } else {
-      pcfg = p["config"].dump();
+      pcfg = pc.dump();
     }
     w->generators.push_back(std::make_unique<PredicateGenerator>(reg.get(p["id"], HLR_KIND_PREDICATES), pcfg, host, spec.observation));
   }
