@@ -2,7 +2,8 @@ cmake_minimum_required(VERSION 3.25)
 project(hilorl VERSION 0.1.0 LANGUAGES C CXX)
 
 # One build for the whole product. Folder = layer: abi (the contract), core (the runtime),
-# plugins and envs (loaded only through dlopen), bindings_c (the embedding API).
+# plugins and envs (loaded only through dlopen), bindings_c (the embedding API), bindings_python
+# (the Python package over it).
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_C_STANDARD 11)
@@ -23,6 +24,9 @@ option(HILORL_NATIVE "Compile for the host CPU only (-march=native); the binarie
 set(HILORL_SANITIZE "" CACHE STRING
     "Sanitizers for everything built, a list such as address,undefined (-fsanitize=...); empty: none")
 option(HILORL_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang as the compiler)" OFF)
+# On: the Python package (bindings_python) when Python 3's development files and pybind11 are
+# found; without them the rest builds as before.
+option(HILORL_PYTHON "Build the Python package when python3-dev and pybind11 are found" ON)
 
 include(GNUInstallDirs)
 # Build tree mirrors the install tree, so the binary finds its plugins the same way in both.
@@ -90,6 +94,10 @@ foreach(_list IN LISTS _component_lists)
   add_subdirectory("${_dir}")
 endforeach()
 add_subdirectory(bindings_c)
+set(HILORL_PYTHON_BUILT OFF)
+if(HILORL_PYTHON)
+  add_subdirectory(bindings_python)
+endif()
 add_subdirectory(examples)
 if(HILORL_BUILD_TESTS)
   add_subdirectory(tests)
