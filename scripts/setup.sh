@@ -3,7 +3,8 @@
 # configure and build hilorl into ./build (Release, warnings as errors).
 set -eu
 cd "$(dirname "$0")/.."
-packages="build-essential cmake pkg-config binutils python3 libeigen3-dev libbullet-dev libode-dev libfcl-dev
+packages="build-essential cmake pkg-config binutils python3 python3-dev python3-numpy python3-pytest
+  python3-setuptools python3-pip python3-venv pybind11-dev libeigen3-dev libbullet-dev libode-dev libfcl-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev graphviz chromium"
 missing=""
 for p in $packages; do

@@ -291,6 +291,13 @@ const char* hilorl_env_space_doc(const hilorl_env* env, uint32_t space, uint32_t
   return index < docs.size() ? docs[index].c_str() : "";
 }
 
+uint32_t hilorl_env_capabilities(const hilorl_env* env) {
+  if (!env) return 0;
+  const hilorl::Environment& e = *env->env;
+  return (e.can_render() ? HILORL_ENV_CAN_RENDER : 0u) | (e.can_save() ? HILORL_ENV_CAN_SAVE : 0u) |
+         (e.skill_count() ? HILORL_ENV_HAS_SKILLS : 0u) | (e.has_initiation() ? HILORL_ENV_HAS_INITIATION : 0u);
+}
+
 uint32_t hilorl_env_max_episode_steps(const hilorl_env* env) { return env ? env->env->spec().max_episode_steps : 0; }
 uint32_t hilorl_env_metric_count(const hilorl_env* env) { return env ? env->env->spec().metric_count : 0; }
 const char* hilorl_env_metric_name(const hilorl_env* env, uint32_t index) {

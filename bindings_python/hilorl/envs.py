@@ -48,7 +48,7 @@ class Env(_EnvBase):
     reset(seed=None, options=None) -> (obs, info); step(action) -> (obs, reward, terminated,
     truncated, info); observation_space / action_space (float64 Box with bounds and `names`);
     render() (render_mode "svg": the SVG text; "rgb_array": an (h, w, 3) uint8 array, where a
-    rasteriser is available); close().
+    rasteriser is available; None without a render_mode); close().
 
     reset(seed=s) starts episode s (the same as `hilorl rollout --seed s`); reset() continues the
     stream of episodes the last seeded reset began (before any, from the system's entropy), so a
@@ -64,12 +64,12 @@ class Env(_EnvBase):
         self.observation_space = spaces.box(obs["low"], obs["high"], obs["names"])
         self.action_space = spaces.box(act["low"], act["high"], act["names"])
         self.observation_docs, self.action_docs = obs["docs"], act["docs"]
-        self._can_render = True
-        modes = ["svg"] + (["rgb_array"] if _rasteriser() else [])
+        modes = (["svg"] + (["rgb_array"] if _rasteriser() else [])) if self._core.can_render else []
         self.metadata = {"render_modes": modes, "render_fps": 15}
         if render_mode is not None and render_mode not in modes:
             raise _hilorl.UnsupportedError(
-                f"{env_id}: render_mode {render_mode!r} is not available (available: {modes}; 'rgb_array' needs "
+                f"{env_id}: render_mode {render_mode!r} is not available (available: {modes}; 'svg' needs an "
+                "environment that renders, 'rgb_array' also "
                 "Pillow and cairosvg or rsvg-convert)")
         self.render_mode = render_mode
         self.max_episode_steps = self._core.max_episode_steps
@@ -111,8 +111,15 @@ class Env(_EnvBase):
         return out
 
     def render(self):
+        """The frame in render_mode (None without one, as in gymnasium); render_svg() at any time."""
         if self.render_mode == "rgb_array":
             return _rasteriser()(self._core.render_svg())
+        if self.render_mode == "svg":
+            return self._core.render_svg()
+        return None
+
+    def render_svg(self):
+        """The current frame as an SVG document (UnsupportedError when the environment cannot render)."""
         return self._core.render_svg()
 
     def save(self):

@@ -178,6 +178,8 @@ class Env {
   uint32_t obs_dim() const { return obs_dim_; }
   uint32_t act_dim() const { return act_dim_; }
   uint32_t max_episode_steps() const { return hilorl_env_max_episode_steps(handle()); }
+  bool can_render() const { return hilorl_env_capabilities(handle()) & HILORL_ENV_CAN_RENDER; }
+  bool can_save() const { return hilorl_env_capabilities(handle()) & HILORL_ENV_CAN_SAVE; }
 
   py::dict space(uint32_t which) const {
     hilorl_env* h = handle();
@@ -928,6 +930,8 @@ PYBIND11_MODULE(_hilorl, m) {
       .def_property_readonly("id", &Env::id)
       .def_property_readonly("config_json", &Env::config)
       .def_property_readonly("max_episode_steps", &Env::max_episode_steps)
+      .def_property_readonly("can_render", &Env::can_render)
+      .def_property_readonly("can_save", &Env::can_save)
       .def_property_readonly("metric_names", &Env::metric_names)
       .def_property_readonly("success_metric", &Env::success_metric)
       .def("space", &Env::space)

@@ -106,7 +106,11 @@ def test_metrics_skills_predicates_render_and_state():
     assert [s[0] for s in env.skills] == ["go_to_a", "go_to_b"]
     preds = env.predicates(obs)
     assert preds and all(0.0 <= v <= 1.0 and ident and text for v, ident, text in preds)
-    assert env.render().startswith("<svg")
+    assert env.render() is None and env.render_svg().startswith("<svg")
+    assert hilorl.make("env.waypoints", render_mode="svg").render().startswith("<svg")
+    assert hilorl.make("env.pendulum").metadata["render_modes"] == []
+    with pytest.raises(hilorl.UnsupportedError, match="env.pendulum: render: the environment cannot render"):
+        hilorl.make("env.pendulum").render_svg()
     env.step(np.array([0.3, 0.2]))
     state = env.save()
     after = env.step(np.array([0.5, -0.5]))[0]
@@ -188,3 +192,16 @@ def test_render_mode_that_is_not_available():
             hilorl.make("env.waypoints", render_mode="rgb_array")
     with pytest.raises(hilorl.UnsupportedError, match="render_mode 'human'"):
         hilorl.make("env.waypoints", render_mode="human")
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_gymnasium_check_env_when_gymnasium_is_installed(env_id):
+    gymnasium = pytest.importorskip("gymnasium")
+    from gymnasium.utils.env_checker import check_env
+    check_env(hilorl.make(env_id), skip_render_check=False)
+    if hilorl.make(env_id).metadata["render_modes"]:
+        check_env(hilorl.make(env_id, render_mode="svg"), skip_render_check=False)
+    env = gymnasium.make(hilorl.gym_id(env_id))
+    check_env(env.unwrapped)
+    env.reset(seed=0)
+    env.step(env.action_space.sample())

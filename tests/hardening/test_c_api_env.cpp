@@ -54,6 +54,7 @@ TEST(CApiEnv, SpacesMetricsSkillsAndConfigWithoutTheAbiStructs) {
   EXPECT_EQ(hilorl_env_space_name(env, HILORL_SPACE_ACTION, 2), nullptr);
   EXPECT_STREQ(hilorl_env_space_doc(env, HILORL_SPACE_OBSERVATION, 0), "the point's x");
   EXPECT_EQ(hilorl_env_max_episode_steps(env), 40u);
+  EXPECT_EQ(hilorl_env_capabilities(env), HILORL_ENV_CAN_RENDER | HILORL_ENV_CAN_SAVE | HILORL_ENV_HAS_SKILLS);
   ASSERT_EQ(hilorl_env_metric_count(env), 4u);
   EXPECT_STREQ(hilorl_env_metric_name(env, 0), "success");
   EXPECT_EQ(hilorl_env_metric_name(env, 4), nullptr);
@@ -82,6 +83,13 @@ TEST(CApiEnv, SpacesMetricsSkillsAndConfigWithoutTheAbiStructs) {
   EXPECT_EQ(hilorl_runtime_find_component(r.rt, "env.nope", &info), HLR_ERR_INVALID_ARGUMENT);
   EXPECT_TRUE(has(hilorl_runtime_last_error(r.rt), "no component with id 'env.nope' is loaded (loaded: "));
   hilorl_env_destroy(env);
+  hilorl_env* pendulum = hilorl_env_create(r.rt, "env.pendulum", nullptr);
+  ASSERT_NE(pendulum, nullptr);
+  EXPECT_EQ(hilorl_env_capabilities(pendulum) & HILORL_ENV_CAN_RENDER, 0u);
+  uint64_t size = 0;
+  EXPECT_EQ(hilorl_env_render_svg(pendulum, nullptr, 0, &size), HLR_ERR_UNSUPPORTED);
+  EXPECT_TRUE(has(hilorl_env_last_error(pendulum), "env.pendulum: render: the environment cannot render"));
+  hilorl_env_destroy(pendulum);
 }
 
 TEST(CApiEnv, CreationFailuresKeepTheirStatus) {

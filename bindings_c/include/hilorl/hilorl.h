@@ -118,6 +118,12 @@ HILORL_API hlr_status hilorl_env_space_bounds(hilorl_env* env, uint32_t space, d
  * index is out of range. Valid while the environment lives. */
 HILORL_API const char* hilorl_env_space_name(const hilorl_env* env, uint32_t space, uint32_t index);
 HILORL_API const char* hilorl_env_space_doc(const hilorl_env* env, uint32_t space, uint32_t index);
+/* What the environment can do beyond reset / step: HILORL_ENV_* bits. */
+#define HILORL_ENV_CAN_RENDER 1u     /* hilorl_env_render_svg works */
+#define HILORL_ENV_CAN_SAVE 2u       /* hilorl_env_save / hilorl_env_restore work */
+#define HILORL_ENV_HAS_SKILLS 4u     /* hilorl_env_skill_count > 0: the hierarchy can train on it */
+#define HILORL_ENV_HAS_INITIATION 8u /* its skills declare where each may start */
+HILORL_API uint32_t hilorl_env_capabilities(const hilorl_env* env);
 /* Episodes are truncated at this step. */
 HILORL_API uint32_t hilorl_env_max_episode_steps(const hilorl_env* env);
 HILORL_API uint32_t hilorl_env_metric_count(const hilorl_env* env);
