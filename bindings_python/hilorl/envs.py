@@ -77,11 +77,12 @@ class Env(_EnvBase):
         self._predicates = None
 
     def reset(self, *, seed=None, options=None):
-        if _gym is not None:
-            super().reset(seed=seed)  # seeds self.np_random as gymnasium expects
         if options:
             raise _hilorl.InvalidArgumentError(f"{self.id}: reset: no options are supported, got {options!r}")
-        return self._core.reset(seed)
+        out = self._core.reset(seed)  # checks the seed first
+        if _gym is not None:
+            super().reset(seed=seed)  # seeds self.np_random as gymnasium expects
+        return out
 
     def step(self, action):
         return self._core.step(action)
