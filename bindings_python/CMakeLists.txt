@@ -47,4 +47,7 @@ if(HILORL_BUILD_TESTS)
     set_tests_properties(python_${_suite} PROPERTIES TIMEOUT 300
       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}/tests;HILORL_CLI=$<TARGET_FILE:hilorl>;PYTHONDONTWRITEBYTECODE=1")
   endforeach()
+  add_test(NAME python_pip_install COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/tests/check_pip_install.sh" ${Python3_EXECUTABLE}
+    "${CMAKE_SOURCE_DIR}" "${CMAKE_BINARY_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/pip-install")
+  set_tests_properties(python_pip_install PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "installed: .* plugin files")
 endif()
