@@ -9,6 +9,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -296,10 +297,36 @@ class Env {
   std::vector<double> metrics_;
 };
 
+// The benchmark's reference: n steps of `env` through the C API alone (a fixed action, a seeded
+// reset at each episode end), in seconds, without the GIL.
+double time_steps(Env& env, const Array& action, uint64_t n, uint64_t seed) {
+  hilorl_env* h = env.handle();
+  if (action.ndim() != 1 || action.shape(0) != env.act_dim())
+    raise(HLR_ERR_INVALID_ARGUMENT, "time_steps: the action has shape " + shape_text(action));
+  std::vector<double> obs(env.obs_dim());
+  const double* a = action.data();
+  const uint32_t od = env.obs_dim(), ad = env.act_dim();
+  hlr_status st = HLR_OK;
+  std::chrono::duration<double> took{};
+  {
+    py::gil_scoped_release nogil;
+    const auto start = std::chrono::steady_clock::now();
+    st = hilorl_env_reset_ex(h, 0, seed, obs.data(), od);
+    for (uint64_t i = 0; i < n && st == HLR_OK; ++i) {
+      uint32_t te = 0, tr = 0;
+      st = hilorl_env_step_ex(h, a, ad, obs.data(), od, nullptr, &te, &tr);
+      if (st == HLR_OK && (te || tr)) st = hilorl_env_reset_ex(h, 0, ++seed, obs.data(), od);
+    }
+    took = std::chrono::steady_clock::now() - start;
+  }
+  env.check(st);
+  return took.count();
+}
+
 // ------------------------------------------------------------------------------ vector pool
 
-// N environments stepped by a fixed set of threads, each owning a contiguous slice (EnvPool's
-// model): one call steps every environment and writes numpy batches; the GIL is released while
+// N environments stepped by a fixed set of threads (EnvPool's model): one call steps every
+// environment and writes numpy batches; the GIL is released while
 // the threads run. Gymnasium 1.x's next-step autoreset: the step after an episode ended resets
 // that environment (unseeded, from its own stream) instead of stepping it, with reward 0 and
 // terminated = truncated = False.
@@ -327,7 +354,7 @@ class VectorEnv {
     status_.assign(num_envs, HLR_OK);
     ended_.assign(num_envs, 0);
     metrics_.assign(size_t(num_envs) * metric_count_, 0.0);
-    for (uint32_t t = 1; t < num_threads; ++t) threads_.emplace_back([this, t, num_threads] { worker(t, num_threads); });
+    for (uint32_t t = 1; t < num_threads; ++t) threads_.emplace_back([this] { worker(); });
     num_threads_ = num_threads;
   }
   ~VectorEnv() { close(); }
@@ -461,17 +488,12 @@ class VectorEnv {
     envs_.clear();
   }
 
-  // Environments [begin, end) of thread t.
-  void slice(uint32_t t, uint32_t threads, size_t& begin, size_t& end) const {
+  // Each thread takes the next environment not yet taken, so a thread the OS preempts (or one
+  // whose environments reset) holds up only the environment it is in. Every environment is
+  // independent, so the order does not change any number.
+  void work() {
     const size_t n = envs_.size();
-    begin = n * t / threads;
-    end = n * (t + 1) / threads;
-  }
-
-  void work(uint32_t t, uint32_t threads) {
-    size_t b, e;
-    slice(t, threads, b, e);
-    for (size_t i = b; i < e; ++i) {
+    for (size_t i = next_.fetch_add(1); i < n; i = next_.fetch_add(1)) {
       hilorl_env* h = envs_[i];
       double* obs = job_.obs + i * obs_dim_;
       hlr_status st;
@@ -501,7 +523,7 @@ class VectorEnv {
     }
   }
 
-  void worker(uint32_t t, uint32_t threads) {
+  void worker() {
     uint64_t seen = 0;
     for (;;) {
       {
@@ -510,7 +532,7 @@ class VectorEnv {
         if (quit_) return;
         seen = generation_;
       }
-      work(t, threads);
+      work();
       if (pending_.fetch_sub(1) == 1) {
         std::lock_guard<std::mutex> lock(mu_);
         done_cv_.notify_one();
@@ -518,12 +540,13 @@ class VectorEnv {
     }
   }
 
-  // Run job_ on every thread (this one takes slice 0), without the GIL; then raise the first
+  // Run job_ on every thread (this one too), without the GIL; then raise the first
   // environment's error, if any.
   void run() {
     {
       py::gil_scoped_release nogil;
       pending_ = num_threads_ - 1;
+      next_ = 0;
       if (num_threads_ > 1) {
         {
           std::lock_guard<std::mutex> lock(mu_);
@@ -531,7 +554,7 @@ class VectorEnv {
         }
         cv_.notify_all();
       }
-      work(0, num_threads_);
+      work();
       if (num_threads_ > 1) {
         std::unique_lock<std::mutex> lock(mu_);
         done_cv_.wait(lock, [&] { return pending_.load() == 0; });
@@ -555,6 +578,7 @@ class VectorEnv {
   std::condition_variable cv_, done_cv_;
   uint64_t generation_ = 0;
   std::atomic<uint32_t> pending_{0};
+  std::atomic<size_t> next_{0};
   bool quit_ = false;
 };
 
@@ -921,6 +945,7 @@ PYBIND11_MODULE(_hilorl, m) {
     return out;
   });
   m.def("load_plugin", [](const std::string& path) { check_rt(hilorl_runtime_load_plugin(rt(), path.c_str())); });
+  m.def("time_steps", &time_steps, py::arg("env"), py::arg("action"), py::arg("n"), py::arg("seed") = 0);
   m.def("set_output_checks", [](bool on) { hilorl_set_output_checks(on ? 1 : 0); });
   m.def("register_predicates", &register_predicates, py::arg("id"), py::arg("cls"), py::arg("description"),
         py::arg("default_config"), py::arg("config_docs"));
