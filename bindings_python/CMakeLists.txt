@@ -47,6 +47,15 @@ if(HILORL_BUILD_TESTS)
     set_tests_properties(python_${_suite} PROPERTIES TIMEOUT 300
       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}/tests;HILORL_CLI=$<TARGET_FILE:hilorl>;PYTHONDONTWRITEBYTECODE=1")
   endforeach()
+  # The examples, as the README shows them.
+  set(_py_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
+  add_test(NAME python_example_train_evaluate
+    COMMAND ${Python3_EXECUTABLE} "${CMAKE_SOURCE_DIR}/examples/python/train_evaluate.py" "${CMAKE_CURRENT_BINARY_DIR}/example-run")
+  set_tests_properties(python_example_train_evaluate PROPERTIES ENVIRONMENT "${_py_env}" TIMEOUT 300
+    PASS_REGULAR_EXPRESSION "held-out success: .*automaton: [0-9]+ states.*report: .*report.html")
+  add_test(NAME python_example_highway_vector COMMAND ${Python3_EXECUTABLE} "${CMAKE_SOURCE_DIR}/examples/python/highway_vector.py" 5)
+  set_tests_properties(python_example_highway_vector PROPERTIES ENVIRONMENT "${_py_env}" TIMEOUT 300
+    PASS_REGULAR_EXPRESSION "iteration 4: mean return")
   add_test(NAME python_pip_install COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/tests/check_pip_install.sh" ${Python3_EXECUTABLE}
     "${CMAKE_SOURCE_DIR}" "${CMAKE_BINARY_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/pip-install")
   set_tests_properties(python_pip_install PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "installed: .* plugin files")
