@@ -13,6 +13,7 @@
 #include "hilorl/core/components.hpp"
 #include "hilorl/core/run_config.hpp"
 #include "hilorl/core/trainer.hpp"
+#include "kit.hpp"
 #include "hilorl/core/registry.hpp"
 #include "hilorl/core/report.hpp"
 #include "hilorl/cpp/rng.hpp"
@@ -20,6 +21,7 @@
 
 struct hilorl_runtime {
   hilorl::Registry registry;
+  std::string result;
   mutable std::string error;  // set by the const queries too
   mutable hlr_status status = HLR_OK;
   std::vector<std::string> plugin_versions;
@@ -161,6 +163,41 @@ hlr_status hilorl_runtime_load_search_path(hilorl_runtime* rt) {
   if (!rt) return HLR_ERR_INVALID_ARGUMENT;
   return guarded_h(*rt, [&] { rt->registry.load_search_path(); });
 }
+
+hlr_status hilorl_runtime_check_component(hilorl_runtime* rt, const char* id, const char* options_json) {
+  if (!rt) return HLR_ERR_INVALID_ARGUMENT;
+  if (!id) return rt->status = null_argument(rt->error, "hilorl_runtime_check_component", "id");
+  return guarded_h(*rt, [&] {
+    const hilorl::ComponentRecord* rec = rt->registry.find(id);
+    if (!rec) throw hilorl::Error("hilorl_runtime_check_component: no component with id '" + std::string(id) + "' is loaded");
+    nlohmann::json o = nlohmann::json::object();
+    if (options_json && *options_json) {
+      try {
+        o = nlohmann::json::parse(options_json);
+      } catch (const nlohmann::json::exception& e) {
+        throw hilorl::Error(std::string("hilorl_runtime_check_component: options_json is not JSON: ") + e.what());
+      }
+    }
+    if (!o.is_object()) throw hilorl::Error("hilorl_runtime_check_component: options_json is not a JSON object");
+    hilorl::conformance::Options opt;
+    opt.component = id;
+    for (auto it = o.begin(); it != o.end(); ++it) {
+      const std::string& k = it.key();
+      try {
+        if (k == "seed") opt.seed = it->get<uint64_t>();
+        else if (k == "config") opt.config = it->dump();
+        else if (k == "env") opt.env = it->get<std::string>();
+        else if (k == "env_config") opt.env_config = it->dump();
+        else throw hilorl::Error("hilorl_runtime_check_component: unknown option '" + k + "' (known: seed, config, env, env_config)");
+      } catch (const nlohmann::json::exception&) {
+        throw hilorl::Error("hilorl_runtime_check_component: option '" + k + "' has the wrong type");
+      }
+    }
+    rt->result = hilorl::conformance::run_checks_in_process(*rec, opt).dump();
+  });
+}
+
+const char* hilorl_runtime_result_json(const hilorl_runtime* rt) { return rt ? rt->result.c_str() : ""; }
 
 uint32_t hilorl_runtime_skipped_count(const hilorl_runtime* rt) {
   return rt ? static_cast<uint32_t>(rt->registry.skipped().size()) : 0;

@@ -17,10 +17,10 @@ from ._hilorl import (CorruptError, Error, InternalError, InvalidArgumentError, 
 from ._hilorl import version as _version
 from .envs import Env, VectorEnv, make
 from .spaces import Box
-from .training import Run, register_predicates, train
+from .training import Run, check_component, register_predicates, train
 
 __version__ = _version()
-__all__ = ["Env", "VectorEnv", "make", "Box", "Run", "train", "register_predicates", "plugins", "component",
+__all__ = ["Env", "VectorEnv", "make", "Box", "Run", "train", "register_predicates", "check_component", "plugins", "component",
            "load_plugin", "skipped", "set_output_checks", "gym_id", "Error", "InvalidArgumentError",
            "StateError", "NumericError", "UnsupportedError", "CorruptError", "InternalError"]
 

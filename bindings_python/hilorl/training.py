@@ -100,3 +100,18 @@ def register_predicates(id, cls, description="", default_config=None, config_doc
     like a compiled plugin: {"predicates+": [{"id": id}]} in the run config.
     """
     _hilorl.register_predicates(id, cls, description, default_config or {}, config_docs)
+
+
+def check_component(id, seed=0, config=None, env=None, env_config=None):
+    """The conformance kit's checks of a predicate generator, policy or planner, run in this process
+    (hilorl-conformance checks plugin files): {"ok": bool, "results": [{"check", "status",
+    "reason"}]}. env: the environment whose observation space it is bound to (default: a synthetic
+    box, then the shipped environments); seed: the randomised checks' seed."""
+    options = {"seed": seed}
+    if config is not None:
+        options["config"] = config
+    if env is not None:
+        options["env"] = env
+    if env_config is not None:
+        options["env_config"] = env_config
+    return _hilorl.check_component(id, json.dumps(options))

@@ -945,6 +945,16 @@ PYBIND11_MODULE(_hilorl, m) {
     return out;
   });
   m.def("load_plugin", [](const std::string& path) { check_rt(hilorl_runtime_load_plugin(rt(), path.c_str())); });
+  m.def("check_component", [](const std::string& id, const std::string& options_json) {
+    hlr_status st;
+    rt();
+    {
+      py::gil_scoped_release nogil;  // the checks call the component, which may be written in Python
+      st = hilorl_runtime_check_component(g_rt, id.c_str(), options_json.c_str());
+    }
+    check_rt(st);
+    return json_loads(hilorl_runtime_result_json(g_rt));
+  });
   m.def("time_steps", &time_steps, py::arg("env"), py::arg("action"), py::arg("n"), py::arg("seed") = 0);
   m.def("set_output_checks", [](bool on) { hilorl_set_output_checks(on ? 1 : 0); });
   m.def("register_predicates", &register_predicates, py::arg("id"), py::arg("cls"), py::arg("description"),

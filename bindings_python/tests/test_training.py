@@ -144,8 +144,31 @@ class OutOfRange(NearA):
         return np.full((obs.shape[0], 1), 2.0)
 
 
+class Unstable(NearA):
+    """Depends on how many rows it has seen: a batch differs from its rows one at a time."""
+    def evaluate(self, obs):
+        NearA.rows += obs.shape[0]
+        return np.full((obs.shape[0], 1), float(NearA.rows % 2))
+
+
 hilorl.register_predicates("predicates.py_faulty", Faulty)
 hilorl.register_predicates("predicates.py_out_of_range", OutOfRange)
+hilorl.register_predicates("predicates.py_unstable", Unstable)
+
+
+def test_the_conformance_kit_checks_python_predicates():
+    report = hilorl.check_component("predicates.py_near_a", seed=5, env="env.waypoints")
+    assert report["ok"], report
+    assert [r["check"] for r in report["results"]] == ["predicates.count", "predicates.describe", "predicates.range",
+                                                       "predicates.batch"]
+    assert all(r["status"] == "pass" for r in report["results"])
+    bad = {r["check"]: r for r in hilorl.check_component("predicates.py_out_of_range", env="env.waypoints")["results"]}
+    assert bad["predicates.range"]["status"] == "fail" and "2" in bad["predicates.range"]["reason"]
+    unstable = hilorl.check_component("predicates.py_unstable", env="env.waypoints")
+    assert not unstable["ok"]
+    assert {r["check"]: r["status"] for r in unstable["results"]}["predicates.batch"] == "fail"
+    with pytest.raises(hilorl.InvalidArgumentError, match="only predicate generators, policies and planners"):
+        hilorl.check_component("env.waypoints")
 
 
 @pytest.mark.parametrize("component,message", [

@@ -177,15 +177,4 @@ std::vector<std::string> defined_dynamic_symbols(const std::string& path) {
   return elf_symbols<Elf32_Ehdr, Elf32_Shdr, Elf32_Sym>(f, path);
 }
 
-const std::vector<Check>& all_checks() {
-  static const std::vector<Check> checks = [] {
-    std::vector<Check> c;
-    add_library_checks(c);
-    add_env_checks(c);
-    add_model_checks(c);
-    return c;
-  }();
-  return checks;
-}
-
 }  // namespace hilorl::conformance

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "hilorl/abi.h"
 #include "hilorl/core/components.hpp"
 #include "hilorl/core/registry.hpp"
@@ -73,6 +75,13 @@ const std::vector<Check>& all_checks();
 void add_library_checks(std::vector<Check>& out);
 void add_env_checks(std::vector<Check>& out);
 void add_model_checks(std::vector<Check>& out);  // predicates, policy, planner
+
+// The model checks (predicate generators, policies, planners) of `rec` run one after another in
+// this process, for components a host registered itself (no plugin file to fork a child over): a
+// crash or a hang ends the host. `opt.env` (or the plugin search path) supplies the context.
+// Returns {"ok": bool, "results": [{"check", "status", "reason"}, ...]}; a component of another
+// kind is an Error (its checks need child processes: hilorl-conformance).
+nlohmann::json run_checks_in_process(const ComponentRecord& rec, const Options& opt);
 
 // The dynamic symbols a shared object defines (from its ELF .dynsym). Throws on a non-ELF file.
 std::vector<std::string> defined_dynamic_symbols(const std::string& path);

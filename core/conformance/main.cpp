@@ -29,6 +29,19 @@
 using json = nlohmann::json;
 
 namespace hilorl::conformance {
+
+const std::vector<Check>& all_checks() {
+  static const std::vector<Check> checks = [] {
+    std::vector<Check> c;
+    add_library_checks(c);
+    add_env_checks(c);
+    add_model_checks(c);
+    return c;
+  }();
+  return checks;
+}
+
+
 namespace {
 
 struct Result {

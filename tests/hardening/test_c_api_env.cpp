@@ -287,3 +287,18 @@ TEST(CApiEnv, AHostRegistersItsOwnComponentsAndUsesThemLikeAPlugins) {
   }
   EXPECT_EQ(g_deinit_calls, 2);  // the registered one when the runtime goes
 }
+
+TEST(CApiEnv, TheConformanceKitChecksARegisteredComponentInProcess) {
+  Runtime r;
+  ASSERT_EQ(hilorl_runtime_register_plugin(r.rt, &kPosPlugin, "host"), HLR_OK) << hilorl_runtime_last_error(r.rt);
+  ASSERT_EQ(hilorl_runtime_check_component(r.rt, "predicates.host_positive", "{\"seed\": 3, \"env\": \"env.waypoints\"}"), HLR_OK)
+      << hilorl_runtime_last_error(r.rt);
+  const std::string report = hilorl_runtime_result_json(r.rt);
+  for (const char* check : {"predicates.count", "predicates.describe", "predicates.range", "predicates.batch"})
+    EXPECT_TRUE(has(report.c_str(), std::string("\"check\":\"") + check + "\",\"reason\"")) << report;
+  EXPECT_TRUE(has(report.c_str(), "\"ok\":true")) << report;
+  EXPECT_EQ(hilorl_runtime_check_component(r.rt, "env.waypoints", nullptr), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_TRUE(has(hilorl_runtime_last_error(r.rt), "only predicate generators, policies and planners"));
+  EXPECT_EQ(hilorl_runtime_check_component(r.rt, "predicates.host_positive", "{\"sed\": 1}"), HLR_ERR_INVALID_ARGUMENT);
+  EXPECT_TRUE(has(hilorl_runtime_last_error(r.rt), "unknown option 'sed'"));
+}

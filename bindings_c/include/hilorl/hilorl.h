@@ -54,6 +54,17 @@ HILORL_API hlr_status hilorl_runtime_load_search_path(hilorl_runtime* rt);
  * runtime is destroyed; `deinit` (when set) is called then, or right away when the registration
  * is refused after `init` (a duplicate id), as for a refused file. */
 HILORL_API hlr_status hilorl_runtime_register_plugin(hilorl_runtime* rt, const hlr_plugin* entry, const char* name);
+/* Run the conformance kit's checks on component `id` inside this process (hilorl-conformance runs
+ * a plugin file's checks in child processes; a component a host registered has no file): the
+ * checks of predicate generators, policies and planners. options_json (NULL = {}): "seed" (the
+ * randomised checks' seed, default 0), "config" (the component's config), "env" and "env_config"
+ * (the environment whose observation space the component is bound to; default: a synthetic box,
+ * then the search path's environments). The report is in hilorl_runtime_result_json:
+ * {"ok": bool, "results": [{"check", "status", "reason"}, ...]}; HLR_OK when the checks ran, whatever
+ * their outcome. A crash or hang inside the component ends or stops the host. */
+HILORL_API hlr_status hilorl_runtime_check_component(hilorl_runtime* rt, const char* id, const char* options_json);
+/* The JSON result of the runtime's last call that has one; valid until the next call. */
+HILORL_API const char* hilorl_runtime_result_json(const hilorl_runtime* rt);
 HILORL_API uint32_t hilorl_runtime_skipped_count(const hilorl_runtime* rt);
 /* The index-th skipped path and why; both strings valid while the runtime lives. */
 HILORL_API hlr_status hilorl_runtime_skipped(const hilorl_runtime* rt, uint32_t index, const char** path,
