@@ -4,7 +4,8 @@
   taskset -c 0 python3 bench.py highway   # highway-v0 steps/s from Python against `hilorl rollout`
   python3 bench.py vector                 # VectorEnv on 2 threads against one env (needs 2 cores)
 
-Each measurement is repeated (--repeat, default 5) and the median printed. HILORL_CLI names the
+Each measurement is repeated (--repeat, default 9), interleaved with what it is compared to, and the
+median printed. HILORL_CLI names the
 hilorl binary for `highway` (default: build/bin/hilorl).
 """
 import argparse
@@ -35,14 +36,18 @@ def python_steps(env, actions, seed=0):
 
 
 def bench_step(repeat, n):
+    """Interleaved C++ / Python pairs; the overhead is the median of the pairs' differences."""
     for env_id in ("env.waypoints", "env.highway"):
         env = hilorl.make(env_id)
         action = np.zeros(env.action_space.shape)
         actions = [action] * n
-        cpp = statistics.median(hilorl._hilorl.time_steps(env._core, action, n) / n for _ in range(repeat))
-        py = statistics.median(python_steps(env, actions) / n for _ in range(repeat))
-        print(f"{env_id}: C++ step {cpp * 1e6:.2f} us, Python env.step {py * 1e6:.2f} us, "
-              f"overhead {(py - cpp) * 1e6:.2f} us per step (median of {repeat} x {n} steps)")
+        cpp, py = [], []
+        for _ in range(repeat):
+            cpp.append(hilorl._hilorl.time_steps(env._core, action, n) / n)
+            py.append(python_steps(env, actions) / n)
+        over = statistics.median(p - c for p, c in zip(py, cpp))
+        print(f"{env_id}: C++ step {statistics.median(cpp) * 1e6:.2f} us, Python env.step {statistics.median(py) * 1e6:.2f} us, "
+              f"overhead {over * 1e6:.2f} us per step (median of {repeat} interleaved pairs of {n} steps)")
 
 
 def bench_highway(repeat, episodes):
@@ -103,10 +108,10 @@ def bench_vector(repeat, num_envs, steps):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("what", choices=["step", "highway", "vector"])
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=9)
     a = ap.parse_args()
     if a.what == "step":
-        bench_step(a.repeat, 200000)
+        bench_step(a.repeat, 50000)
     elif a.what == "highway":
         bench_highway(a.repeat, 200)
     else:
