@@ -44,7 +44,11 @@ const char* status_name(hlr_status s) {
 
 [[noreturn]] void raise(hlr_status st, const std::string& message) {
   PyObject* type = g_errors[st > 0 && st < 8 ? st : HLR_ERR_INTERNAL];
-  py::object exc = py::reinterpret_steal<py::object>(PyObject_CallFunction(type, "s", message.c_str()));
+  // A plugin's message may not be valid UTF-8: replaced, never a second error.
+  py::object text = py::reinterpret_steal<py::object>(
+      PyUnicode_DecodeUTF8(message.data(), static_cast<Py_ssize_t>(message.size()), "replace"));
+  if (!text) throw py::error_already_set();
+  py::object exc = py::reinterpret_steal<py::object>(PyObject_CallOneArg(type, text.ptr()));
   if (!exc) throw py::error_already_set();
   PyObject_SetAttrString(exc.ptr(), "status", py::int_(st).ptr());
   PyObject_SetAttrString(exc.ptr(), "status_name", py::str(status_name(st)).ptr());
@@ -744,10 +748,9 @@ hlr_status py_describe(void* self, uint32_t i, hlr_predicate_info* out) {
 hlr_status py_evaluate(void* self, uint32_t batch, const double* obs, double* out) {
   auto* p = static_cast<PyPredicates*>(self);
   return py_call(p, "evaluate", [&] {
-    // A read-only view of the runtime's buffer: no copy in.
-    py::array_t<double> view({py::ssize_t(batch), py::ssize_t(p->obs_dim)}, obs, py::none());
-    py::detail::array_proxy(view.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-    py::object r = py::reinterpret_borrow<py::object>(p->obj).attr("evaluate")(view);
+    // A copy: the class may keep the array, and the runtime reuses its buffer.
+    py::array_t<double> batch_obs({py::ssize_t(batch), py::ssize_t(p->obs_dim)}, obs);
+    py::object r = py::reinterpret_borrow<py::object>(p->obj).attr("evaluate")(batch_obs);
     Array a = Array::ensure(r);
     if (!a) throw std::runtime_error("evaluate returned " + py::repr(r).cast<std::string>() + ", not an array of numbers");
     if (a.size() != py::ssize_t(batch) * p->count)
