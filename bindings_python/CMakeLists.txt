@@ -17,6 +17,7 @@ if(NOT Python3_FOUND OR NOT pybind11_FOUND)
 endif()
 message(STATUS "hilorl: the Python package is built for ${Python3_EXECUTABLE} (${Python3_VERSION})")
 set(HILORL_PYTHON_BUILT ON PARENT_SCOPE)
+set(HILORL_PYTHON_EXECUTABLE "${Python3_EXECUTABLE}" PARENT_SCOPE)
 set(HILORL_PYTHON_DIR "${CMAKE_BINARY_DIR}/python" PARENT_SCOPE)
 
 # NO_EXTRAS: no LTO (it only slows the build; the time is spent in the runtime, not here).

@@ -57,6 +57,10 @@ endif()
 add_test(NAME install_and_third_party_plugin COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh
   "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}/examples/custom_predicates" "${CMAKE_CURRENT_BINARY_DIR}/install-check")
 set_tests_properties(install_and_third_party_plugin PROPERTIES LABELS "install;conformance" RUN_SERIAL TRUE TIMEOUT 300)
+if(HILORL_PYTHON_BUILT)
+  set_property(TEST install_and_third_party_plugin APPEND PROPERTY ENVIRONMENT "HILORL_PYTHON=${HILORL_PYTHON_EXECUTABLE}")
+  set_property(TEST install_and_third_party_plugin APPEND PROPERTY PASS_REGULAR_EXPRESSION "installed Python package: .*install check passed")
+endif()
 # A plugin author from the installed prefix: every `hilorl new-plugin` skeleton builds, conforms
 # under its own ctest, and a new predicate trains env.waypoints.
 add_test(NAME install_new_plugin_skeletons COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_new_plugin.sh

@@ -1,7 +1,8 @@
 #!/bin/sh
 # Install into a fresh prefix; the installed hilorl finds its plugins with no environment
 # variable; a third-party plugin builds with find_package(hilorl), loads, and passes the installed
-# conformance kit (which finds the installed environments for context on its own).
+# conformance kit (which finds the installed environments for context on its own); the installed
+# Python package uses the installed runtime.
 set -eu
 build="$1"; example="$2"; work="$3"
 rm -rf "$work"; mkdir -p "$work"
@@ -21,4 +22,11 @@ grep -q "predicates.nearer" plugins2.txt
 test -x "$prefix/bin/hilorl-conformance" || { echo "FAIL: hilorl-conformance is not installed"; exit 1; }
 "$prefix/bin/hilorl-conformance" "$work/example/nearer_predicates.so" --seed 1 --junit "$work/example.xml"
 "$prefix/bin/hilorl-conformance" "$(ls "$prefix"/lib*/hilorl/plugins/hilorl_testenvs.so "$prefix"/lib/*/hilorl/plugins/hilorl_testenvs.so 2>/dev/null | head -n 1)" --seed 1
+# The Python package, when the build made it: it uses the installed runtime and plugins.
+for pkg in "$prefix"/lib*/python3/dist-packages; do
+  [ -d "$pkg/hilorl" ] || continue
+  PYTHONPATH="$pkg" "${HILORL_PYTHON:-/usr/bin/python3}" -c "import hilorl; files = {c['file'] for c in hilorl.plugins()}; \
+assert files and all(f.startswith('$prefix/lib') for f in files), files; hilorl.make('env.waypoints').reset(seed=1)"
+  echo "installed Python package: $pkg/hilorl"
+done
 echo "install check passed"
