@@ -64,8 +64,8 @@ def train(config=None, out=None, env=None, seed=None, progress=None, no_joint=Fa
     config: a dict of run-config keys (docs/config.md) or the path of a JSON file; env: the
     environment id, selecting its embedded preset (`--env`); seed: `--seed`; out: the run
     directory (default runs/<env>-s<seed>); progress(stage, epoch, epochs, env_steps, success):
-    called after every epoch (raising in it stops the run at the next episode, and the exception
-    propagates); no_joint / flat / resume: `--no-joint`, `--flat`, `--resume`.
+    called after every epoch (raising in it, or Ctrl-C, which Python sees there, stops the run at the
+    next episode with the last checkpoint kept, and the exception propagates); no_joint / flat / resume: `--no-joint`, `--flat`, `--resume`.
     """
     if isinstance(config, (str, os.PathLike)):
         with open(config) as f:
