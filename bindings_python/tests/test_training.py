@@ -72,14 +72,18 @@ def test_bad_training_input(tmp_path):
         hilorl.Run(tmp_path / "nothing-here")
 
 
-def test_an_exception_in_progress_stops_the_run_and_propagates(tmp_path):
+def test_an_exception_in_progress_stops_the_run_and_resume_finishes_it(tmp_path, runs):
     def stop(stage, epoch, epochs, steps, success):
-        raise KeyError("stop here")
+        if stage == "planner":
+            raise KeyError("stop here")
 
     with pytest.raises(KeyError, match="stop here"):
-        hilorl.train(TINY, env="env.waypoints", out=tmp_path / "stopped", progress=stop)
+        hilorl.train(TINY, env="env.waypoints", seed=3, out=tmp_path / "stopped", progress=stop)
     assert os.path.isfile(tmp_path / "stopped" / "checkpoint.bin")
     assert not os.path.isfile(tmp_path / "stopped" / "eval.json")
+    resumed = hilorl.train(TINY, env="env.waypoints", seed=3, out=tmp_path / "stopped", resume=True)
+    _, uninterrupted, _ = runs
+    assert resumed.result["metrics"] == uninterrupted.result["metrics"]
 
 
 class NearA:
