@@ -101,7 +101,9 @@ HILORL_API void hilorl_env_destroy(hilorl_env* env);
 HILORL_API const char* hilorl_env_last_error(const hilorl_env* env);
 /* The environment's spec; pointers inside are valid while the environment lives. Its ABI 1.1
  * capability fields (flags, skill_count, skills, default_predicates_json) are 0 / NULL: the
- * runtime reads an environment's capabilities through its extensions (hilorl/ext/env.h). */
+ * runtime reads an environment's capabilities through its extensions (hilorl/ext/env.h); ask
+ * hilorl_env_capabilities, hilorl_env_skill_count / hilorl_env_skill and
+ * hilorl_env_predicate_hint below. The accessors below need no ABI struct at all. */
 HILORL_API const hlr_env_spec* hilorl_env_spec(const hilorl_env* env);
 HILORL_API uint32_t hilorl_env_observation_dim(const hilorl_env* env);
 HILORL_API uint32_t hilorl_env_action_dim(const hilorl_env* env);
