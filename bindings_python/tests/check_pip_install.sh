@@ -9,8 +9,9 @@ mkdir -p "$work/tree/bindings_python"
 # A copy of the package's sources, so that pip's in-tree build writes nothing into the repository.
 cp "$src/CMakeLists.txt" "$work/tree/"
 cp -r "$src/bindings_python/setup.py" "$src/bindings_python/pyproject.toml" "$src/bindings_python/hilorl" "$work/tree/bindings_python/"
-"$python" -m venv --system-site-packages "$work/venv"
-HILORL_BUILD_DIR="$build" "$work/venv/bin/pip" install -q --no-build-isolation --no-index "$work/tree/bindings_python"
+# The system's pip run inside the venv installs into it (no copy of pip needed there).
+"$python" -m venv --system-site-packages --without-pip "$work/venv"
+HILORL_BUILD_DIR="$build" "$work/venv/bin/python" -m pip install -q --no-build-isolation --no-index "$work/tree/bindings_python"
 cd "$work"
 "$work/venv/bin/python" - "$work/venv" <<'PY'
 import sys
