@@ -23,6 +23,9 @@ option(HILORL_NATIVE "Compile for the host CPU only (-march=native); the binarie
 set(HILORL_SANITIZE "" CACHE STRING
     "Sanitizers for everything built, a list such as address,undefined (-fsanitize=...); empty: none")
 option(HILORL_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang as the compiler)" OFF)
+# On, and MPI found (Debian: libopenmpi-dev): the hilorl command line runs its ranks under
+# mpirun / srun (core/src/mpi_cluster.cpp); the core library and libhilorl.so stay MPI-free.
+option(HILORL_MPI "Build the hilorl command line with MPI when an MPI is installed" ON)
 
 include(GNUInstallDirs)
 # Build tree mirrors the install tree, so the binary finds its plugins the same way in both.
@@ -74,6 +77,15 @@ if(HILORL_BUILD_TESTS)
 endif()
 if(HILORL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
+endif()
+
+if(HILORL_MPI)
+  find_package(MPI COMPONENTS C)
+  if(MPI_C_FOUND)
+    message(STATUS "hilorl: MPI ${MPI_C_VERSION} found: mpirun -np N hilorl train / sweep")
+  else()
+    message(STATUS "hilorl: no MPI found: the command line runs on one machine (install libopenmpi-dev for MPI)")
+  endif()
 endif()
 
 include(cmake/hilorl_plugin.cmake)

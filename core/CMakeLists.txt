@@ -31,12 +31,20 @@ add_library(hilorl_core STATIC
   src/automaton_file.cpp
   src/decision_list.cpp
   src/report.cpp
-  src/describe.cpp)
+  src/describe.cpp
+  src/cluster.cpp)
 add_library(hilorl::core ALIAS hilorl_core)
 target_include_directories(hilorl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(hilorl_core PRIVATE
   HILORL_BIN_TO_PLUGINS="${HILORL_BIN_TO_PLUGINS}" HILORL_LIB_TO_PLUGINS="${HILORL_LIB_TO_PLUGINS}")
 target_link_libraries(hilorl_core PUBLIC hilorl::nn hilorl::sdk Threads::Threads ${CMAKE_DL_LIBS})
+
+# MPI only for the command line, behind the Cluster interface (cluster.hpp).
+if(HILORL_MPI AND MPI_C_FOUND)
+  add_library(hilorl_mpi STATIC src/mpi_cluster.cpp)
+  target_link_libraries(hilorl_mpi PUBLIC hilorl::core MPI::MPI_C)
+  target_compile_definitions(hilorl_mpi PUBLIC HILORL_WITH_MPI=1)
+endif()
 
 add_subdirectory(cli)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/conformance/CMakeLists.txt")

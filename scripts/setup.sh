@@ -4,7 +4,7 @@
 set -eu
 cd "$(dirname "$0")/.."
 packages="build-essential cmake pkg-config binutils python3 libeigen3-dev libbullet-dev libode-dev libfcl-dev
-  nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev graphviz chromium"
+  nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev graphviz chromium libopenmpi-dev openmpi-bin"
 missing=""
 for p in $packages; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -9,5 +9,8 @@ add_executable(hilorl main.cpp cmd_plugins.cpp cmd_rollout.cpp cmd_run.cpp cmd_t
   cmd_new_plugin.cpp "${CMAKE_CURRENT_BINARY_DIR}/new_plugin_templates.hpp")
 target_include_directories(hilorl PRIVATE "${CMAKE_CURRENT_BINARY_DIR}")
 target_link_libraries(hilorl PRIVATE hilorl::core CLI11::CLI11)
+if(TARGET hilorl_mpi)
+  target_link_libraries(hilorl PRIVATE hilorl_mpi)
+endif()
 target_compile_definitions(hilorl PRIVATE HILORL_VERSION="${PROJECT_VERSION}")
 install(TARGETS hilorl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

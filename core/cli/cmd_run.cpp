@@ -1,5 +1,6 @@
 // run: the main job on embedded defaults: highway, every stage, evaluation, the automaton.
 #include <cstdio>
+#include <thread>
 
 #include "cli.hpp"
 
@@ -10,8 +11,10 @@ void add_run(CLI::App& app, Context& ctx) {
                                         "the planner, jointly), evaluate, synthesise the automaton");
   auto setup = std::make_shared<TrainSetup>(cmd);
   setup->env = "env.highway";
+  setup->workers_opt->description("Worker threads (default: one per core; results do not depend on it)");
   cmd->callback([&ctx, setup] {
     TrainOptions o = setup->options();
+    if (!setup->workers_opt->count()) o.config["workers"] = std::max(1u, std::thread::hardware_concurrency());
     EvalReport r = run_training(ctx, o);
     Trainer t(ctx.registry(), [&] {
       TrainOptions again = o;

@@ -86,7 +86,10 @@ TrainSetup::TrainSetup(CLI::App* cmd) {
   cmd->add_option("--set", sets, "Override a config key: key.path=value (repeatable)");
   cmd->add_option("--out", out, "Run directory (default runs/<env>-s<seed>)");
   seed_opt = cmd->add_option("--seed", seed, "Seed (overrides the config's)")->check(at_least(0));
-  workers_opt = cmd->add_option("--workers", workers, "Rollout worker threads (results do not depend on it)")->check(at_least(1));
+  workers_opt = cmd->add_option("--workers", workers,
+                                "Worker threads: the skills' pre-training runs, the rollouts, the validations and the "
+                                "evaluation (results do not depend on it)")
+                    ->check(at_least(1));
   cmd->add_flag("--resume", resume, "Continue from the run directory's checkpoint");
 }
 
@@ -106,7 +109,9 @@ TrainOptions TrainSetup::options(const std::string& from_run) const {
   }
   o.out_dir = out.empty() ? "runs/" + o.config["env"]["id"].get<std::string>() + "-s" + std::to_string(o.config["seed"].get<uint64_t>()) : out;
   o.resume = resume;
-  o.progress = print_progress;
+  // Under mpirun the ranks share the run; rank 0 shows the progress and writes the files.
+  if (cluster().size() > 1) o.cluster = &cluster();
+  if (cluster().rank() == 0) o.progress = print_progress;
   o.interrupt = &g_interrupt;
   return o;
 }
@@ -115,7 +120,7 @@ EvalReport run_training(Context& ctx, TrainOptions o) {
   EvalReport r;
   interruptible([&] {
     Trainer t(ctx.registry(), o);
-    std::fprintf(stderr, "run directory: %s\n", t.out_dir().c_str());
+    if (cluster().rank() == 0) std::fprintf(stderr, "run directory: %s\n", t.out_dir().c_str());
     r = t.run();
   });
   return r;
@@ -144,7 +149,7 @@ void add_train(CLI::App& app, Context& ctx) {
     TrainOptions o = pre_setup->options();
     o.pretrain_only = true;
     run_training(ctx, o);
-    std::printf("pre-trained pool: %s/pretrained\n", o.out_dir.c_str());
+    if (cluster().rank() == 0) std::printf("pre-trained pool: %s/pretrained\n", o.out_dir.c_str());
   });
 
   auto* cmd = app.add_subcommand("train", "Train: pre-train the options, the planner (HiLoRL*), then jointly (HiLoRL)");
@@ -167,6 +172,7 @@ void add_train(CLI::App& app, Context& ctx) {
     if (!pool->empty()) o.pool_dir = *pool + "/pretrained";
     if (!o.from_run.empty() && o.no_joint) throw Error("--from fine-tunes in the joint stage; it cannot be combined with --no-joint");
     EvalReport r = run_training(ctx, o);
+    if (cluster().rank() != 0) return;
     if (*json) std::printf("%s\n", r.to_json().dump(2).c_str());
     else print_eval(r, "evaluation");
     std::printf("run directory: %s\n", o.out_dir.c_str());

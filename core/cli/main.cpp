@@ -4,7 +4,11 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "hilorl/core/cluster.hpp"
 #include "hilorl/core/error.hpp"
+#ifdef HILORL_WITH_MPI
+#include "hilorl/core/mpi_cluster.hpp"
+#endif
 #include "hilorl/core/plugin_calls.hpp"
 #include "hilorl/core/run_config.hpp"
 #include "hilorl/cpp/error.hpp"
@@ -60,9 +64,31 @@ std::string json_arg(const std::string& value, const std::string& what) {
 
 }  // namespace hilorl::cli
 
+namespace {
+
+// An error ends this process; under mpirun, with more than one rank, it ends the whole job and
+// says which rank failed.
+int fail(const char* what) {
+  const hilorl::Cluster& c = hilorl::cluster();
+  if (c.size() == 1) {
+    std::fprintf(stderr, "hilorl: error: %s\n", what);
+    return 1;
+  }
+  std::fprintf(stderr, "hilorl: error on %s: %s\n", hilorl::rank_name(c).c_str(), what);
+#ifdef HILORL_WITH_MPI
+  hilorl::mpi::abort(1);
+#endif
+  return 1;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace hilorl::cli;
   hilorl::install_fatal_signal_report();
+#ifdef HILORL_WITH_MPI
+  hilorl::mpi::start(&argc, &argv);
+#endif
   CLI::App app{"hilorl: hierarchical logical reinforcement learning (a logic planner over predicates\n"
                "choosing among learned option policies), with automaton synthesis."};
   app.require_subcommand(1);
@@ -91,13 +117,29 @@ int main(int argc, char** argv) {
   add_run(app, ctx);
   add_sweep(app, ctx);
   add_chain(app, ctx);
+  // Under mpirun with several ranks: train and pretrain share one run's work, sweep hands out
+  // its runs; every other command is one process's work.
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    const std::string name = sub->get_name();
+    if (name == "train" || name == "pretrain" || name == "sweep") continue;
+    sub->preparse_callback([name](size_t) {
+      const hilorl::Cluster& c = hilorl::cluster();
+      if (c.size() > 1)
+        throw hilorl::Error("hilorl " + name + " runs in one process, not under mpirun with " + std::to_string(c.size()) +
+                            " ranks (mpirun runs train, pretrain and sweep)");
+    });
+  }
+  int code = 0;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // Every rank parses the same command line: rank 0 says what is wrong (or prints the help).
+    code = hilorl::cluster().rank() == 0 ? app.exit(e) : e.get_exit_code();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "hilorl: error: %s\n", e.what());
-    return 1;
+    return fail(e.what());
   }
-  return 0;
+#ifdef HILORL_WITH_MPI
+  hilorl::mpi::finish();
+#endif
+  return code;
 }

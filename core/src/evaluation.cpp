@@ -98,13 +98,13 @@ uint64_t Trainer::evaluation_seed() const { return Rng::derive(opt_.config["seed
 EvalReport Trainer::evaluate(uint32_t episodes, std::vector<Episode>* kept) {
   if (flat_) {
     if (kept) throw Error("a flat run has no decisions to keep");
-    return evaluate_alone(*flat_, "flat", evaluation_seed(), episodes);
+    return evaluate_alone(*h_->master().env, *flat_, "flat", evaluation_seed(), episodes);
   }
   return evaluate_on(evaluation_seed(), episodes, kept);
 }
 
 EvalReport Trainer::evaluate_option(uint32_t skill, uint32_t episodes) {
-  return evaluate_alone(*h_->master().options.at(skill), h_->option_names().at(skill),
+  return evaluate_alone(*h_->master().env, *h_->master().options.at(skill), h_->option_names().at(skill),
                         Rng::derive(opt_.config["seed"], stream::kAlone), episodes);
 }
 
@@ -112,7 +112,7 @@ EvalReport Trainer::evaluate_option(uint32_t skill, uint32_t episodes) {
 EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes, std::vector<Episode>* kept) {
   require_at_least(episodes, 1, "evaluation episodes");
   const double started = now_seconds();
-  std::vector<Episode> eps = run_volley_episodes(*h_, first_seed, episodes, VolleyMode::evaluate, volley_);
+  std::vector<Episode> eps = this->episodes(first_seed, episodes, VolleyMode::evaluate);
   EvalReport rep = episodes_report(*h_, eps);
   set_timing(rep, started);
   if (kept) *kept = std::move(eps);
@@ -121,9 +121,9 @@ EvalReport Trainer::evaluate_on(uint64_t first_seed, uint32_t episodes, std::vec
 
 // One policy acting on the environment's own episodes, every step: the flat baseline, or an
 // option on its own (pretrain.restarts).
-EvalReport Trainer::evaluate_alone(Policy& policy, const std::string& name, uint64_t first_seed, uint32_t episodes) {
+EvalReport Trainer::evaluate_alone(Environment& env, Policy& policy, const std::string& name, uint64_t first_seed,
+                                   uint32_t episodes) {
   require_at_least(episodes, 1, "evaluation episodes");
-  Environment& env = *h_->master().env;
   std::vector<double> obs(h_->obs_dim()), metrics(h_->metric_names().size());
   EvalTally tally(h_->metric_names());
   const double started = now_seconds();

@@ -75,7 +75,7 @@ std::vector<Episode> Trainer::roll_out(const PlannerStageParams& p, uint32_t run
   uint64_t base = Rng::derive(opt_.config["seed"], p.joint ? stream::kJointEpisodes : stream::kPlannerEpisodes);
   if (run > 0) base = Rng::derive(base, run);
   base += uint64_t(within) * p.episodes;
-  return run_volley_episodes(*h_, base, p.episodes, p.joint ? VolleyMode::joint : VolleyMode::collect, volley_);
+  return episodes(base, p.episodes, p.joint ? VolleyMode::joint : VolleyMode::collect);
 }
 
 // PPO on the epoch's volleys (none when the planner is frozen: its losses are then 0).

@@ -2,6 +2,12 @@
 // skill's episodes and reward, until its deterministic evaluation reaches pretrain.success or
 // its budget is spent; the pool is the options it leaves.
 #include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <optional>
+#include <thread>
 
 #include "hilorl/core/checkpoint.hpp"
 #include "hilorl/cpp/config.hpp"
@@ -68,99 +74,261 @@ PretrainParams PretrainParams::from(const nlohmann::json& cfg, const std::vector
   return p;
 }
 
+// Skill k in runs of pretrain.steps steps, each in chunks of pretrain.eval_every steps followed
+// by an evaluation. A skill that misses its target within a run is trained again from its start,
+// up to pretrain.restarts runs (each on its own episodes), and keeps the run whose option, acting
+// alone on the environment's own episodes, has the best mean return; with pretrain.keep_best
+// instead, the evaluation that scored best.
+//
+// Every run of every skill is its own piece of work (SkillRun): it starts from the skill's start
+// state and the learned options of its pretrain.handover predecessors, runs on one worker's
+// environment and option instances, and depends on nothing else. The workers take the runs in
+// order (the first run of every skill, then the second, ...) as soon as their predecessors are
+// decided, so a skill's restarts run speculatively beside each other and beside other skills.
+// The skills are then decided in order, each as the sequential rule decides it (the first run
+// that reaches the target, else the best of all runs), its rows recorded and a checkpoint
+// written. The numbers do not depend on the number of workers.
+struct Trainer::SkillRun {
+  std::vector<Metrics> evals;                // the run's evaluations, one per chunk
+  std::vector<uint64_t> env_steps, episodes;  // each chunk's environment steps and episodes
+  bool reached = false;
+  double alone = 0;            // with restarts, a run that ends short: its option's alone return
+  std::vector<uint8_t> state;  // the option at the run's end (keep_best: its kept evaluation's)
+  uint32_t kept_evaluation = 0;  // keep_best: the evaluation kept when not the last (0: none)
+  double kept_success = 0;
+};
+
+namespace {
+
+// Thrown inside a run of a skill that has been decided without it.
+struct Cancelled {};
+
+}  // namespace
+
 void Trainer::pretrain() {
-  while (s_->skill < h_->option_count()) {
-    pretrain_skill(s_->skill);
-    ++s_->skill, s_->skill_steps = 0, s_->epoch = 0;
-    if (s_->skill < h_->option_count()) save_checkpoint();  // resumes at the next skill
+  if (s_->skill_steps != 0 || s_->epoch != 0)
+    throw Error(opt_.out_dir + "/checkpoint.bin was written within a skill's pre-training by an older build; this build "
+                               "continues pre-training from the start of a skill: train into a new run directory");
+  const uint32_t K = h_->option_count(), R = p_->pretrain.runs.count, first = s_->skill;
+  // What a checkpoint holds for each option while the workers train: its start state until its
+  // skill is decided, then the state it keeps.
+  pool_state_.clear();
+  for (auto& o : h_->master().options) pool_state_.push_back(o->save(HLR_POLICY_SAVE_REPLAY));
+  std::vector<std::vector<std::optional<SkillRun>>> runs(K, std::vector<std::optional<SkillRun>>(R));
+  std::vector<std::vector<bool>> taken(K, std::vector<bool>(R, false));
+  std::vector<char> decided(K, 0);
+  std::unique_ptr<std::atomic<bool>[]> cancel(new std::atomic<bool>[K]);
+  for (uint32_t k = 0; k < K; ++k) decided[k] = k < first, cancel[k] = false;
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::exception_ptr failed;
+  bool stop = false;
+  // An earlier run of skill k has reached the target: the later ones are not needed.
+  const auto reached_before = [&](uint32_t k, uint32_t r) {
+    for (uint32_t q = 0; q < r; ++q)
+      if (runs[k][q] && runs[k][q]->reached) return true;
+    return false;
+  };
+  const auto ready = [&](uint32_t k) {
+    for (uint32_t j : p_->pretrain.handover[k])
+      if (!decided[j]) return false;
+    return true;
+  };
+  const auto work = [&](int wi) {
+    std::unique_lock<std::mutex> lock(mutex);
+    for (;;) {
+      int found_k = -1, found_r = -1;
+      bool left = false;
+      for (uint32_t r = 0; r < R && found_k < 0; ++r)
+        for (uint32_t k = first; k < K && found_k < 0; ++k) {
+          if (decided[k] || taken[k][r] || reached_before(k, r)) continue;
+          left = true;
+          if (ready(k)) found_k = static_cast<int>(k), found_r = static_cast<int>(r);
+        }
+      if (stop || (!left && found_k < 0)) return;
+      if (found_k < 0) {
+        changed.wait(lock);
+        continue;
+      }
+      const uint32_t k = found_k, r = found_r;
+      taken[k][r] = true;
+      Worker& w = h_->worker(wi);
+      w.options[k]->load(pool_state_[k]);
+      for (uint32_t j : p_->pretrain.handover[k]) w.options[j]->load(pool_state_[j]);
+      lock.unlock();
+      std::optional<SkillRun> result;
+      std::exception_ptr error;
+      try {
+        result = run_skill(w, k, r, cancel[k]);
+      } catch (const Cancelled&) {
+      } catch (...) {
+        error = std::current_exception();
+      }
+      lock.lock();
+      if (error && !failed) failed = error, stop = true;
+      if (result) runs[k][r] = std::move(result);
+      changed.notify_all();
+    }
+  };
+  std::vector<std::thread> threads;
+  const int nw = std::max(1, std::min<int>(h_->workers(), static_cast<int>((K - first) * R)));
+  for (int wi = 0; wi < nw; ++wi) threads.emplace_back(work, wi);
+  try {
+    for (uint32_t k = first; k < K; ++k) {
+      std::unique_lock<std::mutex> lock(mutex);
+      // Skill k is decided once a run reaches the target with all runs before it done, or all are done.
+      const auto decidable = [&] {
+        for (uint32_t r = 0; r < R; ++r) {
+          if (!runs[k][r]) return false;
+          if (runs[k][r]->reached) return true;
+        }
+        return true;
+      };
+      changed.wait(lock, [&] { return stop || decidable(); });
+      if (stop) break;
+      std::vector<SkillRun> done;
+      for (uint32_t r = 0; r < R && runs[k][r]; ++r) {
+        done.push_back(std::move(*runs[k][r]));
+        if (done.back().reached) break;
+      }
+      lock.unlock();
+      std::vector<uint8_t> kept = decide_skill(k, done);
+      lock.lock();
+      pool_state_[k] = std::move(kept);
+      decided[k] = 1;
+      cancel[k] = true;
+      s_->skill = k + 1;
+      changed.notify_all();
+      lock.unlock();
+      if (s_->skill < K) save_checkpoint();  // resumes at the next skill
+    }
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!failed) failed = std::current_exception();
+    stop = true;
+    changed.notify_all();
   }
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    stop = true;
+    changed.notify_all();
+  }
+  for (auto& t : threads) t.join();
+  if (failed) {
+    pool_state_.clear();
+    std::rethrow_exception(failed);
+  }
+  for (uint32_t k = 0; k < K; ++k) h_->master().options[k]->load(pool_state_[k]);
+  pool_state_.clear();
   h_->sync_replicas(true);
   write_pool();
 }
 
-// Skill k in chunks of pretrain.eval_every steps, each followed by an evaluation. A skill that
-// misses its target within the budget is trained again from its start, up to pretrain.restarts
-// runs (each on its own episodes: skill_steps runs on across them), and keeps the run whose
-// option, acting alone on the environment's own episodes, has the best mean return; with
-// pretrain.keep_best instead, the evaluation that scored best.
-void Trainer::pretrain_skill(uint32_t k) {
+// Run r of skill k's pre-training on worker w, whose option k holds the skill's start state and
+// whose predecessors' options (pretrain.handover) their learned ones.
+Trainer::SkillRun Trainer::run_skill(Worker& w, uint32_t k, uint32_t r, const std::atomic<bool>& cancel) {
   const PretrainParams& p = p_->pretrain;
-  Policy& policy = *h_->master().options[k];
-  const std::string& name = h_->option_names()[k];
-  const std::string stage = std::string(name_of(s_->stage)) + "/" + name;  // pretrain/ or refresher/
-  const auto save_policy = [&] { return policy.save(HLR_POLICY_SAVE_REPLAY); };
-  const uint32_t evaluations = static_cast<uint32_t>((p.runs.length + p.eval_every - 1) / p.eval_every) * p.runs.count;
-  if (p.runs.count > 1 && s_->skill_steps == 0) s_->selection.set_start(save_policy());
-  bool reached = false;
-  while (!reached && s_->skill_steps < p.runs.total()) {
-    const uint32_t run = p.runs.run(s_->skill_steps);
-    const uint64_t run_end = p.runs.end_of_run(s_->skill_steps);
-    Metrics m;
-    train_skill(k, std::min<uint64_t>(run_end, s_->skill_steps + p.eval_every), m);
-    const double success = evaluate_skill(k, m);
-    reached = success >= p.success;
-    ++s_->epoch;
-    if (p.keep_best && !reached) s_->selection.offer(success, 0, s_->epoch, save_policy);
-    if (!reached && s_->skill_steps == run_end && p.runs.count > 1) {
-      // The run ends short of the target: score it alone, and start the next one afresh.
-      const double alone = evaluate_option(k, p.restart_episodes).ret.mean;
-      m["alone_return"] = alone;
-      s_->selection.offer(alone, 0, run + 1, save_policy);
-      if (run + 1 < p.runs.count) policy.load(s_->selection.start());
-    }
-    record(stage, s_->epoch, evaluations, m);
-    if (!reached && s_->skill_steps < p.runs.total()) save_checkpoint();
-  }
-  if (!reached && opt_.progress)
-    std::fprintf(stderr, "note: skill '%s' did not reach success %.2f within %llu steps%s\n", name.c_str(), p.success,
-                 static_cast<unsigned long long>(p.runs.length), p.runs.count > 1 ? " in any run" : "");
-  // Not reached: the pool gets the policy that evaluated best (keep_best), or the best run
-  // (restarts), when that is not the last one. Reached: the policy that reached it.
-  const uint32_t last = p.runs.count > 1 ? p.runs.count : s_->epoch;
-  if (const auto kept = s_->selection.end(last); kept && !reached) {
-    policy.load(kept->state);
-    if (opt_.progress)
-      std::fprintf(stderr, "note: skill '%s' keeps its %s %u of %u (%s %.3f)\n", name.c_str(),
-                   p.runs.count > 1 ? "run" : "evaluation", kept->epoch, last, p.runs.count > 1 ? "alone return" : "success",
-                   kept->score);
-  }
-}
-
-// Skill episodes until skill k has trained to `chunk_end` of its steps, learning at every step.
-void Trainer::train_skill(uint32_t k, uint64_t chunk_end, Metrics& m) {
-  const PretrainParams& p = p_->pretrain;
-  Worker& w = h_->master();
   Policy& policy = *w.options[k];
+  // Each run has its own episodes: the skill's stream, and for a restart that stream's run r.
+  uint64_t seeds = Rng::derive(seed_, stream::kSkillEpisodes + k);
+  if (r > 0) seeds = Rng::derive(seeds, r);
+  SkillRun run;
+  Selection best;  // keep_best (runs.count is then 1)
+  uint64_t steps = 0, episodes = 0;
   std::vector<double> obs(h_->obs_dim());
   CriticLoss loss;
   Acting acting;
   acting.explore = true;
   acting.skill = k;
+  uint64_t chunk_steps = 0;
   acting.on_step = [&](const StepView& s) {
     policy.observe(s.obs, s.act, s.skill_reward, s.next, s.skill_done || s.result.terminated);
     loss.add(policy.update(p.updates_per_step));
-    ++s_->skill_steps;
-    ++s_->env_steps;
+    ++steps;
+    ++chunk_steps;
   };
-  while (s_->skill_steps < chunk_end) {
-    check_interrupt();
-    s_->env_steps += start_skill_episode(k, Rng::derive(opt_.config["seed"], stream::kSkillEpisodes + k) + s_->episodes, obs);
-    policy.episode_start();
-    ++s_->episodes;
-    acting.max_steps = std::min<uint64_t>(p.episode_steps, chunk_end - s_->skill_steps);
-    run_policy(*w.env, policy, obs, acting);
+  while (!run.reached && steps < p.runs.length) {
+    // Skill episodes until the chunk's steps are done, learning at every step.
+    const uint64_t chunk_end = std::min<uint64_t>(p.runs.length, steps + p.eval_every);
+    uint64_t chunk_episodes = 0;
+    chunk_steps = 0;
+    loss = {};
+    while (steps < chunk_end) {
+      check_interrupt();
+      if (cancel) throw Cancelled{};
+      chunk_steps += start_skill_episode(w, k, seeds + episodes, obs);
+      policy.episode_start();
+      ++episodes, ++chunk_episodes;
+      acting.max_steps = std::min<uint64_t>(p.episode_steps, chunk_end - steps);
+      run_policy(*w.env, policy, obs, acting);
+    }
+    Metrics m;
+    loss.put(m);
+    const double success = evaluate_skill(w, k, m);
+    run.reached = success >= p.success;
+    if (p.keep_best && !run.reached)
+      best.offer(success, 0, static_cast<uint32_t>(run.evals.size() + 1), [&] { return policy.save(HLR_POLICY_SAVE_REPLAY); });
+    if (!run.reached && steps == p.runs.length && p.runs.count > 1)
+      run.alone = m["alone_return"] = evaluate_alone(*w.env, policy, h_->option_names()[k], Rng::derive(seed_, stream::kAlone),
+                                                     p.restart_episodes)
+                                          .ret.mean;
+    run.evals.push_back(std::move(m));
+    run.env_steps.push_back(chunk_steps);
+    run.episodes.push_back(chunk_episodes);
   }
-  loss.put(m);
+  // keep_best: the policy of the best evaluation, unless that is the last one.
+  const auto kept = best.end(static_cast<uint32_t>(run.evals.size()));
+  run.state = kept && !run.reached ? std::move(kept->state) : policy.save(HLR_POLICY_SAVE_REPLAY);
+  if (kept && !run.reached) run.kept_evaluation = kept->epoch, run.kept_success = kept->score;
+  return run;
+}
+
+// Skill k's runs as the sequential rule runs them (the last one reached the target, or none
+// did): their evaluations become the metrics CSV's rows, and the state the skill keeps is
+// returned — the run that reached the target, else the best run by its alone return (the later
+// of equals), or with keep_best the run's kept evaluation.
+std::vector<uint8_t> Trainer::decide_skill(uint32_t k, std::vector<SkillRun>& runs) {
+  const PretrainParams& p = p_->pretrain;
+  const std::string& name = h_->option_names()[k];
+  const std::string stage = std::string(name_of(s_->stage)) + "/" + name;  // pretrain/ or refresher/
+  const uint32_t per_run = static_cast<uint32_t>((p.runs.length + p.eval_every - 1) / p.eval_every);
+  uint32_t epoch = 0;
+  Selection selection;
+  for (uint32_t r = 0; r < runs.size(); ++r) {
+    for (size_t e = 0; e < runs[r].evals.size(); ++e) {
+      s_->env_steps += runs[r].env_steps[e];
+      s_->episodes += runs[r].episodes[e];
+      record(stage, ++epoch, per_run * p.runs.count, runs[r].evals[e]);
+    }
+    if (!runs[r].reached && p.runs.count > 1) selection.offer(runs[r].alone, 0, r + 1, [&] { return runs[r].state; });
+  }
+  const bool reached = runs.back().reached;
+  if (!reached && opt_.progress)
+    std::fprintf(stderr, "note: skill '%s' did not reach success %.2f within %llu steps%s\n", name.c_str(), p.success,
+                 static_cast<unsigned long long>(p.runs.length), p.runs.count > 1 ? " in any run" : "");
+  if (reached) return std::move(runs.back().state);
+  if (p.runs.count > 1) {
+    auto kept = selection.end(p.runs.count);
+    if (!kept) return std::move(runs.back().state);  // the last run is the best
+    if (opt_.progress)
+      std::fprintf(stderr, "note: skill '%s' keeps its run %u of %u (alone return %.3f)\n", name.c_str(), kept->epoch,
+                   p.runs.count, kept->score);
+    return std::move(kept->state);
+  }
+  if (runs.back().kept_evaluation && opt_.progress)
+    std::fprintf(stderr, "note: skill '%s' keeps its evaluation %u of %u (success %.3f)\n", name.c_str(),
+                 runs.back().kept_evaluation, epoch, runs.back().kept_success);
+  return std::move(runs.back().state);
 }
 
 // The skill's evaluation, which decides whether its training ends. An evaluation that reaches
 // the target may be a lucky one on its few episodes: then the skill stops only if it holds on
 // pretrain.confirm_episodes fresh ones too, and is scored by those.
-double Trainer::evaluate_skill(uint32_t k, Metrics& m) {
+double Trainer::evaluate_skill(Worker& w, uint32_t k, Metrics& m) {
   const PretrainParams& p = p_->pretrain;
-  double success = m["skill_success"] = skill_success(k, p.eval_episodes);
+  double success = m["skill_success"] = skill_success(w, k, p.eval_episodes, stream::kSkillEvaluation);
   if (success >= p.success && p.confirm_episodes)
-    success = m["confirm_success"] = skill_success(k, p.confirm_episodes, stream::kSkillConfirmation);
+    success = m["confirm_success"] = skill_success(w, k, p.confirm_episodes, stream::kSkillConfirmation);
   return success;
 }
 
@@ -169,9 +337,8 @@ double Trainer::evaluate_skill(uint32_t k, Metrics& m) {
 // pretrain.handover predecessors leave the task's episode: from the task's start, each acting
 // until its done. A chain that fails starts from the skill's own states. Returns the
 // environment steps the predecessors took.
-uint64_t Trainer::start_skill_episode(uint32_t skill, uint64_t seed, std::vector<double>& obs) {
+uint64_t Trainer::start_skill_episode(Worker& w, uint32_t skill, uint64_t seed, std::vector<double>& obs) {
   const PretrainParams& p = p_->pretrain;
-  Worker& w = h_->master();
   uint64_t steps = 0;
   if (!p.handover[skill].empty() && Rng{seed ^ stream::kHandoverDrawSalt}.uniform() < p.handover_share) {
     w.env->reset(seed, obs.data());
@@ -191,20 +358,24 @@ uint64_t Trainer::start_skill_episode(uint32_t skill, uint64_t seed, std::vector
 }
 
 double Trainer::skill_success(uint32_t skill, uint32_t episodes, uint64_t seeds) {
-  Worker& w = h_->master();
+  return skill_success(h_->master(), skill, episodes, seeds);
+}
+
+double Trainer::skill_success(Worker& w, uint32_t skill, uint32_t episodes, uint64_t seeds) {
   std::vector<double> obs(h_->obs_dim());
   Acting acting;
   acting.skill = skill;
   acting.max_steps = p_->pretrain.episode_steps;
   uint32_t reached = 0;
   for (uint32_t e = 0; e < episodes; ++e) {
-    start_skill_episode(skill, Rng::derive(opt_.config["seed"], seeds) + e, obs);
+    start_skill_episode(w, skill, Rng::derive(seed_, seeds) + e, obs);
     reached += run_policy(*w.env, *w.options[skill], obs, acting).done;
   }
   return episodes ? static_cast<double>(reached) / episodes : 0.0;
 }
 
 void Trainer::write_pool() {
+  if (!writes()) return;
   const std::string dir = opt_.out_dir + "/pretrained";
   nlohmann::json pool = {{"policy", opt_.config["policy"]}, {"options", nlohmann::json::array()}};
   for (uint32_t k = 0; k < h_->option_count(); ++k) {

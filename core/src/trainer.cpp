@@ -93,6 +93,7 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
                                      registry_.host(), spec.observation, spec.action, Rng::derive(cfg["seed"], stream::kFlatPolicy));
     s_->stage = Stage::flat;
   }
+  seed_ = cfg["seed"].get<uint64_t>();
   s_->rng = Rng::derive(cfg["seed"], stream::kPpo);
   columns_ = {"stage", "epoch", "env_steps", "episodes", "mean_return", "mean_length", "success"};
   for (const auto& m : h_->metric_names()) columns_.push_back("m_" + m);
@@ -106,7 +107,7 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
     if (!fs::exists(ckpt)) throw Error("--resume: no checkpoint at " + ckpt);
     load_checkpoint(ckpt);
   } else {
-    write_file_atomic(opt_.out_dir + "/config.json", cfg.dump(2) + "\n");
+    if (writes()) write_file_atomic(opt_.out_dir + "/config.json", cfg.dump(2) + "\n");
     if (!opt_.from_run.empty()) {
       if (opt_.flat) throw Error("--from: fine-tuning needs a hierarchical run, not --flat");
       load_from_run(opt_.from_run);
@@ -140,7 +141,7 @@ EvalReport Trainer::run() {
     if (s_->stage == Stage::finetune) {
       // The transferred components, before any fine-tuning (Table 5's "before").
       EvalReport before = evaluate(opt_.config["eval"]["episodes"]);
-      write_file_atomic(opt_.out_dir + "/eval_before.json", before.to_json().dump(2) + "\n");
+      if (writes()) write_file_atomic(opt_.out_dir + "/eval_before.json", before.to_json().dump(2) + "\n");
       // The options' replay buffers hold the old environment's transitions: a refresher starts
       // them empty.
       if (p_->pretrain.fine_tune) clear_replay();
@@ -170,7 +171,7 @@ EvalReport Trainer::run() {
   s_->stage = Stage::done;
   save_checkpoint();
   EvalReport rep = evaluate(opt_.config["eval"]["episodes"]);
-  write_file_atomic(opt_.out_dir + "/eval.json", rep.to_json().dump(2) + "\n");
+  if (writes()) write_file_atomic(opt_.out_dir + "/eval.json", rep.to_json().dump(2) + "\n");
   return rep;
 }
 
@@ -260,6 +261,7 @@ void Trainer::add_row(const std::string& stage, uint32_t epoch, const Metrics& v
     row += "," + (it == values.end() ? std::string() : fmt(it->second));
   }
   s_->rows.push_back(row);
+  if (!writes()) return;
   std::string csv;
   for (size_t c = 0; c < columns_.size(); ++c) csv += (c ? "," : "") + columns_[c];
   csv += "\n";
@@ -293,7 +295,48 @@ void Trainer::save_checkpoint() {
   s_->write(w);
   save_components(w);
   std::vector<uint8_t> file = seal_checkpoint(w.bytes);
-  write_file_atomic(opt_.out_dir + "/checkpoint.bin", file.data(), file.size());
+  if (opt_.cluster && opt_.cluster->size() > 1) check_ranks_agree(file);
+  if (writes()) write_file_atomic(opt_.out_dir + "/checkpoint.bin", file.data(), file.size());
+}
+
+// Every rank holds the same state at every checkpoint, or the run stops: ranks on machines
+// whose CPUs pick other kernels, or with other plugins, would otherwise drift apart unseen.
+void Trainer::check_ranks_agree(const std::vector<uint8_t>& file) {
+  uint64_t hash = 1469598103934665603ull;  // FNV-1a
+  for (uint8_t b : file) hash = (hash ^ b) * 1099511628211ull;
+  sdk::Writer w;
+  w.put(hash);
+  const auto all = opt_.cluster->allgather(w.bytes);
+  for (size_t r = 1; r < all.size(); ++r)
+    if (all[r] != all[0])
+      throw Error("rank " + std::to_string(r) + " of " + std::to_string(all.size()) + " holds another state than rank 0 at " +
+                  name_of(s_->stage) + " epoch " + std::to_string(s_->epoch) +
+                  " (other plugins, or a CPU that runs other kernels: HILORL_CPU=baseline on every rank)");
+}
+
+std::vector<Episode> Trainer::episodes(uint64_t base_seed, uint32_t count, VolleyMode mode) {
+  const int n = opt_.cluster ? opt_.cluster->size() : 1;
+  // Joint mode learns online: every rank runs all of its episodes alike.
+  if (n == 1 || mode == VolleyMode::joint) return run_volley_episodes(*h_, base_seed, count, mode, volley_);
+  // Rank r rolls out the episodes [count * r / n, count * (r + 1) / n) (each seeded by its
+  // index, on the rank's threads); every rank then has all of them, in index order.
+  const int r = opt_.cluster->rank();
+  const uint32_t lo = static_cast<uint32_t>(uint64_t(count) * r / n), hi = static_cast<uint32_t>(uint64_t(count) * (r + 1) / n);
+  sdk::Writer w;
+  write_episodes(w, run_volley_episodes(*h_, base_seed + lo, hi - lo, mode, volley_));
+  std::vector<Episode> all;
+  const auto parts = opt_.cluster->allgather(w.bytes);
+  for (size_t q = 0; q < parts.size(); ++q) {
+    try {
+      sdk::Reader rd(parts[q].data(), parts[q].size(), "rank " + std::to_string(q) + "'s episodes");
+      for (Episode& e : read_episodes(rd)) all.push_back(std::move(e));
+      rd.expect_end();
+    } catch (const sdk::Error& e) {
+      throw Error(e.what());
+    }
+  }
+  if (all.size() != count) throw Error("the ranks rolled out " + std::to_string(all.size()) + " of " + std::to_string(count) + " episodes");
+  return all;
 }
 void Trainer::save_components(sdk::Writer& w) {
   w.put<uint8_t>(flat_ ? 1 : 0);
@@ -306,6 +349,10 @@ void Trainer::save_components(sdk::Writer& w) {
     w.put_vector(h_->master().planner->save());
   }
   w.put<uint32_t>(h_->option_count());
+  if (!pool_state_.empty()) {  // pre-training on the workers
+    for (const auto& blob : pool_state_) w.put_vector(blob);
+    return;
+  }
   for (auto& o : h_->master().options) w.put_vector(o->save(HLR_POLICY_SAVE_REPLAY));
 }
 

@@ -143,4 +143,49 @@ std::vector<Episode> run_volley_episodes(Hierarchy& h, uint64_t base_seed, uint3
   return out;
 }
 
+void write_episodes(sdk::Writer& w, const std::vector<Episode>& episodes) {
+  w.put<uint64_t>(episodes.size());
+  for (const Episode& e : episodes) {
+    w.put<uint64_t>(e.volleys.size());
+    for (const Volley& v : e.volleys) {
+      w.put_vector(v.preds);
+      w.put_vector(v.available);
+      w.put(v.option);
+      w.put(v.logp);
+      w.put(v.value);
+      w.put(v.reward);
+      w.put(v.steps);
+    }
+    w.put_vector(e.final_preds);
+    w.put<uint8_t>(e.terminated);
+    w.put(e.ret);
+    w.put(e.length);
+    w.put_vector(e.metrics);
+    w.put_vector(e.option_steps);
+  }
+}
+
+std::vector<Episode> read_episodes(sdk::Reader& r) {
+  std::vector<Episode> out(r.get<uint64_t>());
+  for (Episode& e : out) {
+    e.volleys.resize(r.get<uint64_t>());
+    for (Volley& v : e.volleys) {
+      v.preds = r.get_vector<double>();
+      v.available = r.get_vector<uint32_t>();
+      v.option = r.get<uint32_t>();
+      v.logp = r.get<double>();
+      v.value = r.get<double>();
+      v.reward = r.get<double>();
+      v.steps = r.get<uint32_t>();
+    }
+    e.final_preds = r.get_vector<double>();
+    e.terminated = r.get<uint8_t>() != 0;
+    e.ret = r.get<double>();
+    e.length = r.get<uint32_t>();
+    e.metrics = r.get_vector<double>();
+    e.option_steps = r.get_vector<uint32_t>();
+  }
+  return out;
+}
+
 }  // namespace hilorl

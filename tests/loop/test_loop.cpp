@@ -94,14 +94,42 @@ TEST(Loop, SameSeedSameMetricsWithOneAndTwoWorkers) {
   for (auto& d : {a, b, c}) fs::remove_all(d);
 }
 
+TEST(Loop, EveryStageGivesTheNumbersOfOneWorkerOnAnyNumberOfWorkers) {
+  // The workers pre-train skills side by side and a skill's restarts speculatively (go_to_b
+  // waits for go_to_a, which hands over to it), and share the rollouts, validations and the
+  // evaluation: the run is the one of one worker, row for row, for 1, 2 and 3 workers.
+  const std::vector<std::string> sets = {"pretrain.success=2", "pretrain.eval_episodes=5", "pretrain.restarts=2",
+                                         "pretrain.restart_episodes=5", R"(pretrain.handover={"go_to_b": ["go_to_a"]})",
+                                         "pretrain.handover_share=0.5", "joint.select.episodes=6", "joint.select.restarts=2",
+                                         "joint.epochs=2"};
+  std::map<int, std::string> csv;
+  std::map<int, nlohmann::json> eval;
+  for (int workers : {1, 3, 2}) {
+    std::vector<std::string> with = sets;
+    with.push_back("workers=" + std::to_string(workers));
+    const std::string d = tmpdir("workers-" + std::to_string(workers));
+    Trainer(registry(), small(d, with)).run();
+    csv[workers] = slurp(d + "/metrics.csv");
+    eval[workers] = nlohmann::json::parse(slurp(d + "/eval.json"));
+    fs::remove_all(d);
+  }
+  EXPECT_NE(csv[1].find("pretrain/go_to_b"), std::string::npos);
+  EXPECT_NE(csv[1].find("\njoint,"), std::string::npos);
+  for (int workers : {2, 3}) {
+    EXPECT_EQ(csv[workers], csv[1]) << workers << " workers";
+    EXPECT_EQ(eval[workers]["metrics"], eval[1]["metrics"]) << workers << " workers";
+    EXPECT_EQ(eval[workers]["mean_return"], eval[1]["mean_return"]) << workers << " workers";
+  }
+}
+
 TEST(Loop, PreTrainingKeepsTheBestEvaluatedPolicy) {
   // With an unreachable target every skill trains its whole budget; with keep_best the pool holds
   // the policy of its best evaluation (the last of equals), without it the last policy.
   bool some_skill_peaked_early = false;
   for (bool keep : {false, true}) {
     std::string d = tmpdir(keep ? "best" : "last");
-    // (With these, go_to_b evaluates 0.6 after 1250 steps and 0.4 after 1500.)
-    TrainOptions o = small(d, {"pretrain.eval_every=250", "pretrain.eval_episodes=5", "pretrain.success=2",
+    // (With these, go_to_b evaluates 1.0 after 1250 steps and 0.8 after 1500.)
+    TrainOptions o = small(d, {"seed=5", "pretrain.eval_every=250", "pretrain.eval_episodes=5", "pretrain.success=2",
                                std::string("pretrain.keep_best=") + (keep ? "true" : "false")});
     o.pretrain_only = true;
     Trainer t(registry(), o);
@@ -486,7 +514,7 @@ TEST(Loop, InterruptThenResumeIsBitForBit) {
   // (go_to_b has peaked at its second-to-last evaluation, see the test above), in a skill's
   // second pre-training run (pretrain.restarts) while its first is kept, and in the joint
   // stage's second run (select.restarts) while model selection holds a kept state.
-  const std::vector<std::string> keeping = {"pretrain.eval_every=250", "pretrain.eval_episodes=5", "pretrain.success=2"};
+  const std::vector<std::string> keeping = {"seed=5", "pretrain.eval_every=250", "pretrain.eval_episodes=5", "pretrain.success=2"};
   const std::vector<std::string> restarting = {"pretrain.success=2", "pretrain.eval_episodes=5", "pretrain.restarts=3",
                                                "pretrain.restart_episodes=10"};
   struct Cut {
@@ -901,7 +929,7 @@ TEST(Loop, FlatBaselineRunsOnAnEnvironmentWithoutSkills) {
 TEST(Loop, HighwayAutomatonFileReplaysAsSynthesised) {
   TrainOptions o;
   o.config = resolve_run_config("env.highway", "",
-                                {"seed=0", "pretrain.steps=600", "pretrain.eval_every=300", "pretrain.restarts=1",
+                                {"seed=2", "pretrain.steps=600", "pretrain.eval_every=300", "pretrain.restarts=1",
                                  "planner_training.epochs=2", "planner_training.episodes=4", "joint.epochs=1",
                                  "joint.episodes=2", "joint.select.restarts=1", "joint.select.episodes=0",
                                  "eval.episodes=10", "automaton.replay_episodes=20"});

@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hilorl/core/cluster.hpp"
 #include "hilorl/core/evaluation.hpp"
 #include "hilorl/core/hierarchy.hpp"
 #include "hilorl/core/rng.hpp"
@@ -50,6 +51,11 @@ struct TrainOptions {
   std::string from_run;      // fine-tune: start joint training from this run's trained components
   std::function<void(const Progress&)> progress;
   const std::atomic<bool>* interrupt = nullptr;  // set -> stop at the next episode, keep the last checkpoint
+  // Data-parallel training: the ranks that share this run (null: this process alone). Each rank
+  // rolls out a share of every epoch's episodes (the planner stage's, the validations' and the
+  // evaluation's), every rank gets all of them and updates alike, and only rank 0 writes files;
+  // the numbers are those of one rank.
+  Cluster* cluster = nullptr;
 };
 
 // Thrown when TrainOptions::interrupt is set; the last checkpoint is intact.
@@ -99,11 +105,13 @@ class Trainer {
   struct Params;  // the stages' config, typed
 
   // Stage 1 (pretrain.cpp).
+  struct SkillRun;  // one run of one skill's pre-training
   void pretrain();
-  void pretrain_skill(uint32_t skill);
-  void train_skill(uint32_t skill, uint64_t chunk_end, Metrics& m);
-  double evaluate_skill(uint32_t skill, Metrics& m);
-  uint64_t start_skill_episode(uint32_t skill, uint64_t seed, std::vector<double>& obs);
+  SkillRun run_skill(Worker& w, uint32_t skill, uint32_t run, const std::atomic<bool>& cancel);
+  std::vector<uint8_t> decide_skill(uint32_t skill, std::vector<SkillRun>& runs);
+  double evaluate_skill(Worker& w, uint32_t skill, Metrics& m);
+  double skill_success(Worker& w, uint32_t skill, uint32_t episodes, uint64_t seeds);
+  uint64_t start_skill_episode(Worker& w, uint32_t skill, uint64_t seed, std::vector<double>& obs);
   void write_pool();
   void load_pool(const std::string& dir);
   // Stages 2 and 3 (planner_stage.cpp).
@@ -118,8 +126,11 @@ class Trainer {
   // The flat baseline (trainer.cpp).
   void train_flat();
   // Evaluation (evaluation.cpp).
-  EvalReport evaluate_alone(Policy& policy, const std::string& name, uint64_t first_seed, uint32_t episodes);
+  EvalReport evaluate_alone(Environment& env, Policy& policy, const std::string& name, uint64_t first_seed, uint32_t episodes);
   EvalReport evaluate_on(uint64_t first_seed, uint32_t episodes, std::vector<Episode>* kept = nullptr);
+  // Episodes base_seed + i, i < count, rolled out by the ranks (trainer.cpp).
+  std::vector<Episode> episodes(uint64_t base_seed, uint32_t count, VolleyMode mode);
+  bool writes() const { return !opt_.cluster || opt_.cluster->rank() == 0; }
   // The run's bookkeeping and checkpoints (trainer.cpp).
   void enter(Stage next);
   Metrics means(const EvalReport& r) const;
@@ -130,6 +141,7 @@ class Trainer {
   std::vector<uint8_t> snapshot();
   void restore(const std::vector<uint8_t>& snap);
   void save_checkpoint();
+  void check_ranks_agree(const std::vector<uint8_t>& file);
   void load_checkpoint(const std::string& path);
   void save_components(sdk::Writer& w);
   void load_components(sdk::Reader& r, const std::string& path);
@@ -142,6 +154,9 @@ class Trainer {
   std::unique_ptr<State> s_;
   std::unique_ptr<Params> p_;
   VolleyParams volley_{};
+  uint64_t seed_ = 0;  // the config's seed
+  // Pre-training: what a checkpoint holds for each option while workers train them.
+  std::vector<std::vector<uint8_t>> pool_state_;
   std::vector<std::string> columns_;
   double started_ = 0;
   // The progress display's ETA is per stage (and per resumed stage): the stage on display, the

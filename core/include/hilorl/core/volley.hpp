@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hilorl/core/hierarchy.hpp"
+#include "hilorl/cpp/serial.hpp"
 
 namespace hilorl {
 
@@ -72,6 +73,10 @@ Episode run_volley_episode(Hierarchy& h, Worker& w, uint64_t seed, VolleyMode mo
 // joint mode learns online and runs on worker 0).
 std::vector<Episode> run_volley_episodes(Hierarchy& h, uint64_t base_seed, uint32_t count, VolleyMode mode,
                                          const VolleyParams& p, const VolleyHooks* hooks = nullptr);
+
+// Episodes as bytes, exactly (ranks exchange the episodes each collected).
+void write_episodes(sdk::Writer& w, const std::vector<Episode>& episodes);
+std::vector<Episode> read_episodes(sdk::Reader& r);
 
 // Softmax in place over n logits; returns log-sum-exp.
 double softmax(double* x, uint32_t n);
