@@ -294,6 +294,7 @@ std::vector<uint8_t> Trainer::decide_skill(uint32_t k, std::vector<SkillRun>& ru
   const uint32_t per_run = static_cast<uint32_t>((p.runs.length + p.eval_every - 1) / p.eval_every);
   uint32_t epoch = 0;
   Selection selection;
+  recording_decided_ = true;
   for (uint32_t r = 0; r < runs.size(); ++r) {
     for (size_t e = 0; e < runs[r].evals.size(); ++e) {
       s_->env_steps += runs[r].env_steps[e];
@@ -302,6 +303,7 @@ std::vector<uint8_t> Trainer::decide_skill(uint32_t k, std::vector<SkillRun>& ru
     }
     if (!runs[r].reached && p.runs.count > 1) selection.offer(runs[r].alone, 0, r + 1, [&] { return runs[r].state; });
   }
+  recording_decided_ = false;
   const bool reached = runs.back().reached;
   if (!reached && opt_.progress)
     std::fprintf(stderr, "note: skill '%s' did not reach success %.2f within %llu steps%s\n", name.c_str(), p.success,

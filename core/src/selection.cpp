@@ -15,6 +15,13 @@ std::optional<Candidate> Selection::end(uint32_t last) {
   return kept;
 }
 
+std::optional<Candidate> Selection::release() {
+  std::optional<Candidate> kept;
+  if (!kept_.state.empty()) kept = std::move(kept_);
+  kept_ = {};
+  return kept;
+}
+
 // The fields in the order format versions added them: 2 the kept candidate, 3 the start state of
 // restarts, 4 the kept candidate's shortfall.
 void Selection::write(sdk::Writer& w) const {

@@ -130,6 +130,18 @@ Trainer::Trainer(const Registry& registry, TrainOptions options)
   started_ = stage_started_ = last_report_ = now_seconds();
 }
 
+Trainer::Trainer(const Trainer& parent, int workers)
+    : registry_(parent.registry_), opt_(parent.opt_), s_(std::make_unique<State>()), p_(std::make_unique<Params>(*parent.p_)) {
+  opt_.progress = nullptr;
+  opt_.cluster = nullptr;
+  h_ = std::make_unique<Hierarchy>(registry_, opt_.config, workers, true);
+  volley_ = parent.volley_;
+  seed_ = parent.seed_;
+  columns_ = parent.columns_;
+  scratch_ = true;
+  s_->stage = parent.s_->stage;
+}
+
 Trainer::~Trainer() = default;
 
 // The stages in order, each from where a resumed run left it; every change of stage is
@@ -249,7 +261,8 @@ void Trainer::report(const std::string& stage, uint32_t epoch, uint32_t epochs, 
   last_report_ = now;
   p.steps_per_second = elapsed > 0 ? s_->env_steps / elapsed : 0;
   const uint32_t done = epoch - stage_first_epoch_;
-  p.eta_seconds = done > 0 && epochs > epoch ? (now - stage_started_) / done * (epochs - epoch) : 0;
+  // A decided skill's rows come at once, after its runs trained side by side: no ETA from them.
+  p.eta_seconds = done > 0 && epochs > epoch && !recording_decided_ ? (now - stage_started_) / done * (epochs - epoch) : 0;
   p.metrics = m;
   opt_.progress(p);
 }
@@ -349,7 +362,9 @@ void Trainer::save_components(sdk::Writer& w) {
     w.put_vector(h_->master().planner->save());
   }
   w.put<uint32_t>(h_->option_count());
-  if (!pool_state_.empty()) {  // pre-training on the workers
+  // Pre-training on the workers: the options as a checkpoint holds them; planner training: the
+  // options do not change, so they are saved once for all its checkpoints.
+  if (!pool_state_.empty()) {
     for (const auto& blob : pool_state_) w.put_vector(blob);
     return;
   }

@@ -52,6 +52,8 @@ class Selection {
   // The stage ends (its last candidate was `last`): the kept candidate when it is not that one;
   // either way the selection is empty again for the next stage.
   std::optional<Candidate> end(uint32_t last);
+  // The kept candidate, if any, leaving nothing kept (a run's best, offered on to another selection).
+  std::optional<Candidate> release();
 
   // In a checkpoint; `version` is the checkpoint's format (older ones lack later fields).
   void write(sdk::Writer& w) const;

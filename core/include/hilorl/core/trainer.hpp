@@ -115,7 +115,14 @@ class Trainer {
   void write_pool();
   void load_pool(const std::string& dir);
   // Stages 2 and 3 (planner_stage.cpp).
+  struct StageRun;  // one run of a stage with restarts, trained on a scratch trainer
+  // A scratch trainer: `parent`'s config and stages on a hierarchy of its own (`workers`
+  // threads), writing no files; it trains runs of a stage with restarts side by side.
+  Trainer(const Trainer& parent, int workers);
   void train_planner(bool joint);
+  Metrics planner_epoch(const PlannerStageParams& p, uint32_t run, uint32_t within);
+  StageRun train_run(const PlannerStageParams& p, uint32_t run, const std::vector<uint8_t>& start);
+  void train_runs_side_by_side(const PlannerStageParams& p, const std::string& stage);
   void clear_replay();
   void restart(uint32_t run);
   std::vector<Episode> roll_out(const PlannerStageParams& p, uint32_t run, uint32_t within);
@@ -130,7 +137,7 @@ class Trainer {
   EvalReport evaluate_on(uint64_t first_seed, uint32_t episodes, std::vector<Episode>* kept = nullptr);
   // Episodes base_seed + i, i < count, rolled out by the ranks (trainer.cpp).
   std::vector<Episode> episodes(uint64_t base_seed, uint32_t count, VolleyMode mode);
-  bool writes() const { return !opt_.cluster || opt_.cluster->rank() == 0; }
+  bool writes() const { return !scratch_ && (!opt_.cluster || opt_.cluster->rank() == 0); }
   // The run's bookkeeping and checkpoints (trainer.cpp).
   void enter(Stage next);
   Metrics means(const EvalReport& r) const;
@@ -165,6 +172,8 @@ class Trainer {
   std::string shown_stage_;
   uint32_t stage_first_epoch_ = 0;
   double stage_started_ = 0, last_report_ = 0;
+  bool recording_decided_ = false;  // recording a decided skill's rows
+  bool scratch_ = false;            // a scratch trainer (writes nothing)
 };
 
 }  // namespace hilorl
