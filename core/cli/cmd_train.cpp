@@ -165,6 +165,11 @@ void add_train(CLI::App& app, Context& ctx) {
                   "writes eval_before.json too")
       ->excludes("--pool");
   cmd->add_flag("--json", *json, "Print the evaluation as JSON");
+  for (CLI::App* c : {pre, cmd})
+    c->footer("Under mpirun (mpirun -np N hilorl " + c->get_name() +
+              " ...), the ranks share every epoch's episodes, the validations and the evaluation; the numbers are "
+              "those of one process, rank 0 writes the run directory, and --resume continues on any number of ranks "
+              "(docs/scaling.md).");
   cmd->callback([&ctx, setup, no_joint, flat, pool, from, json] {
     TrainOptions o = setup->options(*from);
     o.no_joint = *no_joint;

@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -81,6 +82,16 @@ int fail(const char* what) {
   return 1;
 }
 
+#ifndef HILORL_WITH_MPI
+// Started by mpirun or srun as one of several ranks: a build without MPI would run the same
+// command N times over, each process alone.
+const char* several_ranks() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"})
+    if (const char* n = std::getenv(v); n && std::atoi(n) > 1) return v;
+  return nullptr;
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -88,6 +99,14 @@ int main(int argc, char** argv) {
   hilorl::install_fatal_signal_report();
 #ifdef HILORL_WITH_MPI
   hilorl::mpi::start(&argc, &argv);
+#else
+  if (const char* v = several_ranks()) {
+    std::fprintf(stderr,
+                 "hilorl: error: started as one of %s ranks (%s), but this hilorl was built without MPI: install OpenMPI "
+                 "(libopenmpi-dev) and build again, or run it without mpirun / srun\n",
+                 std::getenv(v), v);
+    return 1;
+  }
 #endif
   CLI::App app{"hilorl: hierarchical logical reinforcement learning (a logic planner over predicates\n"
                "choosing among learned option policies), with automaton synthesis."};

@@ -159,12 +159,14 @@ void Trainer::train_runs_side_by_side(const PlannerStageParams& p, const std::st
         run = std::move(*done[r]);
         done[r].reset();
       }
+      recording_decided_ = true;  // the run's rows come at once: no ETA from them
       for (size_t e = 0; e < run.rows.size(); ++e) {
         s_->env_steps += run.env_steps[e];
         s_->episodes += run.episodes[e];
         ++s_->epoch;
         record(stage, s_->epoch, epochs, run.rows[e]);
       }
+      recording_decided_ = false;
       if (run.best) s_->selection.offer(run.best->score, run.best->shortfall, run.best->epoch, [&] { return std::move(run.best->state); });
       restore(run.end);
       if (s_->epoch < epochs) save_checkpoint();

@@ -1,6 +1,7 @@
-// Stage 1: skill pre-training. Each option policy learns its environment skill in turn, on its
-// skill's episodes and reward, until its deterministic evaluation reaches pretrain.success or
-// its budget is spent; the pool is the options it leaves.
+// Stage 1: skill pre-training. Each option policy learns its environment skill, on its skill's
+// episodes and reward, until its deterministic evaluation reaches pretrain.success or its budget
+// is spent; the skills (and their restarts) train side by side on the workers; the pool is the
+// options they leave.
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>

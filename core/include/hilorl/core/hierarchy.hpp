@@ -2,9 +2,9 @@
 // concatenate into P0), the planner over P0, and one option policy per environment skill; plus
 // the core's PPO critic (an MLP over P0). Everything is reached through the ABI only.
 //
-// Rollouts can run on several workers; each worker owns its own environment, generators, planner
-// and option instances (an instance is never called concurrently), and replicas are synchronised
-// from worker 0, which holds the learning state.
+// Rollouts and pre-training runs can run on several workers; each worker owns its own
+// environment, generators, planner and option instances (an instance is never called
+// concurrently), and replicas are synchronised from worker 0, which holds the learning state.
 #pragma once
 
 #include <memory>

@@ -172,7 +172,7 @@ class Trainer {
   std::string shown_stage_;
   uint32_t stage_first_epoch_ = 0;
   double stage_started_ = 0, last_report_ = 0;
-  bool recording_decided_ = false;  // recording a decided skill's rows
+  bool recording_decided_ = false;  // recording the rows of work done side by side (no ETA)
   bool scratch_ = false;            // a scratch trainer (writes nothing)
 };
 
