@@ -5,7 +5,7 @@ set -eu
 cd "$(dirname "$0")/.."
 packages="build-essential cmake pkg-config binutils python3 python3-dev python3-numpy python3-pytest
   python3-setuptools python3-pip python3-venv pybind11-dev libeigen3-dev libbullet-dev libode-dev libfcl-dev
-  nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev graphviz chromium"
+  nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev graphviz chromium libopenmpi-dev openmpi-bin"
 missing=""
 for p in $packages; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
