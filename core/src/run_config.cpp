@@ -99,7 +99,7 @@ json env_preset(const std::string& env_id) {
       "pretrain": {"steps": 40000, "episode_steps": 50, "eval_every": 2000, "eval_episodes": 50, "success": 0.98, "keep_best": true,
                    "confirm_episodes": 200, "handover": {"grab": ["approach"], "reach": ["approach", "grab"]}},
       "planner_training": {"epochs": 200, "episodes": 32},
-      "joint": {"epochs": 20, "episodes": 16},
+      "joint": {"epochs": 20, "episodes": 16, "updates_per_step": 0, "select": {"episodes": 200, "every": 5}},
       "ppo": {"critic_lr": 0.01, "value_clip": 1000, "success_threshold": 0.2},
       "eval": {"episodes": 500},
       "automaton": {"traces": 1000}
