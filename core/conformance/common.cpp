@@ -10,6 +10,20 @@
 
 namespace hilorl::conformance {
 
+Status run_guarded(Context& ctx, const std::function<void()>& body, std::string& reason) {
+  try {
+    body();
+    reason = ctx.note;
+    return Status::Pass;
+  } catch (const Outcome& o) {
+    reason = o.reason;
+    return o.status;
+  } catch (const std::exception& e) {
+    reason = e.what();
+    return Status::Fail;
+  }
+}
+
 const char* status_name(Status s) {
   switch (s) {
     case Status::Pass: return "pass";

@@ -23,16 +23,7 @@ nlohmann::json run_checks_in_process(const ComponentRecord& rec, const Options& 
       Context ctx;
       ctx.opt = opt;
       ctx.record = &rec;
-      try {
-        c.run(ctx);
-        reason = ctx.note;
-      } catch (const Outcome& o) {
-        st = o.status;
-        reason = o.reason;
-      } catch (const std::exception& e) {
-        st = Status::Fail;
-        reason = e.what();
-      }
+      st = run_guarded(ctx, [&] { c.run(ctx); }, reason);
     }
     ok = ok && st != Status::Fail && st != Status::Crash && st != Status::Timeout;
     results.push_back({{"check", c.name}, {"status", status_name(st)}, {"reason", reason}});

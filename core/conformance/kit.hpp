@@ -37,6 +37,11 @@ inline void expect(bool ok, const std::string& why) {
   if (!ok) fail(why);
 }
 
+struct Context;
+// Runs `body` (a check and its set-up) and returns how it ended: a pass (reason: the context's
+// note), the Outcome it threw, or a failure for any other exception (reason: its message).
+Status run_guarded(Context& ctx, const std::function<void()>& body, std::string& reason);
+
 // The options of a run, as the child sees them.
 struct Options {
   std::string plugin;          // the plugin file under test

@@ -102,7 +102,7 @@ int child_run(const Options& opt, const std::string& name, int fd) {
   {
     Context ctx;
     ctx.opt = opt;
-    try {
+    st = run_guarded(ctx, [&] {
       if (check->kind != 0) {
         ctx.registry = std::make_unique<Registry>();
         ctx.registry->load_file(opt.plugin);
@@ -110,14 +110,7 @@ int child_run(const Options& opt, const std::string& name, int fd) {
         if (!ctx.record) fail("component '" + opt.component + "' is not in " + opt.plugin);
       }
       check->run(ctx);
-      reason = ctx.note;
-    } catch (const Outcome& o) {
-      st = o.status;
-      reason = o.reason;
-    } catch (const std::exception& e) {
-      st = Status::Fail;
-      reason = e.what();
-    }
+    }, reason);
     // Instances made by the check are gone; unloading happens here, so a crash in deinit or
     // dlclose is attributed to this check rather than lost.
   }
