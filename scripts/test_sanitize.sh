@@ -15,10 +15,12 @@ cd "$(dirname "$0")/.."
 jobs="${HILORL_JOBS:-2}"
 # Warnings are errors in the normal build only: with the sanitizers GCC 12 warns about its own
 # AVX-512 headers (_mm512_undefined_ps "used uninitialized").
+# -O1, as AddressSanitizer advises: on two cores this build takes about 520 s against about 840 s
+# with -O3, and its tests run as fast.
 # No MPI here: its tests (mpirun) stay in the normal build, and OpenMPI's libraries are not
 # built with the sanitizers.
 cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Release -DHILORL_WERROR=OFF -DHILORL_SANITIZE=address,undefined \
-  -DHILORL_BUILD_BENCHMARKS=OFF -DHILORL_MPI=OFF
+  -DHILORL_BUILD_BENCHMARKS=OFF -DHILORL_MPI=OFF -DCMAKE_C_FLAGS_RELEASE="-O1 -DNDEBUG" -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG"
 cmake --build build-sanitize -j"$jobs" --target hilorl hilorl_shared c_host test_foundation test_config_parse \
   test_output_checks test_c_api fuzz_config_replay fuzz_checkpoint_replay fuzz_plugin_entry_replay \
   hilorl_nn_tests hilorl_ddpg_tests test_planner_dlm test_predicates_interval test_highway test_automaton
